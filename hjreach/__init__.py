@@ -1,0 +1,26 @@
+"""hjreach: level-set Hamilton-Jacobi-Isaacs reachability for two-player games.
+
+Quick start::
+
+    import numpy as np, hjreach
+    grid = hjreach.Grid(lo=(-6, -10, 0), hi=(20, 10, 2 * np.pi), shape=(51, 40, 50),
+                        periodic=(False, False, True))
+    target = hjreach.targets.ball(grid, center=(0, 0), radius=5, axes=(0, 1))
+    result = hjreach.solve(grid, dynamics, target, horizon=2.8)
+
+``dynamics`` is any :class:`hjreach.Dynamics` (see ``games/`` for complete games).
+"""
+__version__ = "0.1.0"
+
+from . import targets  # noqa: E402
+from .dynamics import Dynamics  # noqa: E402
+from .grid import Grid  # noqa: E402
+from .result import Result, ResultFileError, atomic_write, boundary_touch  # noqa: E402
+from .solver import DISSIPATIONS, MODES, TIME_INTEGRATORS, SolverSettings, solve  # noqa: E402
+from .stencils import SCHEMES, derivatives  # noqa: E402
+
+__all__ = [
+    "Grid", "Dynamics", "SolverSettings", "solve", "Result", "ResultFileError", "atomic_write",
+    "boundary_touch", "targets", "derivatives", "SCHEMES", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES",
+    "__version__",
+]

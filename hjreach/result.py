@@ -1,0 +1,188 @@
+"""Solve results and their file format.
+
+File contract (``.npz``, read by other tools):
+
+* ``value``: the value array at the last output time, shape = grid shape, axis order = the
+  game's state order; ``V <= 0`` is the set;
+* ``axis0``, ``axis1``, ...: the 1-D coordinates of each axis;
+* ``periodic``: bool array, one per axis; ``lo``, ``hi``: the domain bounds (``hi`` is the
+  excluded end of a periodic axis);
+* ``times``: the output times (time-to-go);
+* ``metadata``: a JSON string with at least ``game``, ``parameters``, ``scheme``,
+  ``time_integrator``, ``cfl``, ``horizon``, ``steps``, ``wall_time_s`` (solve only),
+  ``compile_time_s`` and ``version``;
+* optional ``values`` (every output time, time first) and ``hit_time`` (earliest
+  time-to-go at which ``V <= 0``; ``inf`` where never).
+
+Files are written atomically: a temporary file in the target folder, then a rename.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .grid import Grid
+
+__all__ = ["Result", "ResultFileError", "atomic_write", "boundary_touch"]
+
+REQUIRED_METADATA = ("game", "parameters", "scheme", "time_integrator", "cfl", "horizon", "steps",
+                     "wall_time_s", "compile_time_s", "version")
+
+
+class ResultFileError(ValueError):
+    """A file that is not a readable hjreach result."""
+
+
+def atomic_write(path, write, suffix=None):
+    """Call ``write(file_object)`` on a temporary file next to ``path``, then rename it.
+
+    A crash or Ctrl-C leaves either the old file or none, never a partial one.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=suffix or ".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+@dataclass
+class Result:
+    """Values, grid, times and metadata of a solve.
+
+    Attributes
+    ----------
+    grid : Grid
+    value : ndarray, grid shape -- the value function at the last output time
+    times : ndarray -- output times (time-to-go, seconds)
+    values : ndarray or None -- value at every output time, time first
+    hit_time : ndarray or None -- earliest time-to-go with ``V <= 0`` (``inf`` if never)
+    metadata : dict
+    """
+
+    grid: Grid
+    value: np.ndarray
+    times: np.ndarray
+    values: np.ndarray = None
+    hit_time: np.ndarray = None
+    metadata: dict = field(default_factory=dict)
+
+    # -------------------------------------------------------------- set measures
+    @property
+    def inside(self) -> np.ndarray:
+        """Boolean mask of grid nodes in the set (``V <= 0``)."""
+        return self.value <= 0
+
+    def volume(self) -> float:
+        """Measure of the set: nodes with ``V <= 0`` times the cell volume."""
+        return float(np.count_nonzero(self.value <= 0)) * self.grid.cell_volume
+
+    def value_at(self, points):
+        """Interpolated value at points (shape (m, ndim) or (ndim,))."""
+        return self.grid.interpolate(self.value, points)
+
+    def boundary_touch(self):
+        """Non-periodic domain edges the set touches: list of ``(axis, "lo" | "hi")``."""
+        return boundary_touch(self.value, self.grid)
+
+    # -------------------------------------------------------------- files
+    def save(self, path) -> Path:
+        """Write the result as ``.npz`` (atomically); returns the path."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            raise ValueError(f"result path must end in .npz, got {str(path)!r}")
+        arrays = {
+            "value": np.asarray(self.value),
+            "periodic": np.array(self.grid.periodic, dtype=bool),
+            "lo": np.array(self.grid.lo),
+            "hi": np.array(self.grid.hi),
+            "times": np.asarray(self.times, dtype=np.float64),
+            "metadata": np.array(json.dumps(self.metadata, default=_json_default)),
+        }
+        for k, axis in enumerate(self.grid.axes):
+            arrays[f"axis{k}"] = axis
+        if self.values is not None:
+            arrays["values"] = np.asarray(self.values)
+        if self.hit_time is not None:
+            arrays["hit_time"] = np.asarray(self.hit_time)
+        return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays), suffix=".npz.tmp")
+
+    @classmethod
+    def load(cls, path) -> "Result":
+        """Read a result written by :meth:`save`; raises :class:`ResultFileError` if the
+        file is missing, corrupt or not an hjreach result."""
+        path = Path(path)
+        if not path.is_file():
+            raise ResultFileError(f"result file {str(path)!r} does not exist")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                contents = {k: data[k] for k in data.files}
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+            raise ResultFileError(f"{str(path)!r} is not a readable .npz file ({exc})") from None
+        missing = [k for k in ("value", "periodic", "times", "metadata") if k not in contents]
+        if missing:
+            raise ResultFileError(f"{str(path)!r} is not an hjreach result: missing {', '.join(missing)}")
+        value = contents["value"]
+        ndim = value.ndim
+        axes = []
+        for k in range(ndim):
+            if f"axis{k}" not in contents:
+                raise ResultFileError(f"{str(path)!r} is not an hjreach result: missing axis{k}")
+            axes.append(np.asarray(contents[f"axis{k}"], dtype=np.float64))
+        periodic = tuple(bool(b) for b in contents["periodic"])
+        if len(periodic) != ndim or any(len(a) != n for a, n in zip(axes, value.shape)):
+            raise ResultFileError(f"{str(path)!r}: axes and value shape disagree")
+        try:
+            metadata = json.loads(str(contents["metadata"]))
+        except json.JSONDecodeError:
+            raise ResultFileError(f"{str(path)!r}: metadata is not valid JSON") from None
+        if "lo" in contents and "hi" in contents:
+            lo, hi = tuple(contents["lo"].tolist()), tuple(contents["hi"].tolist())
+        else:
+            lo = tuple(a[0] for a in axes)
+            hi = tuple(a[-1] + (a[1] - a[0]) if p else a[-1] for a, p in zip(axes, periodic))
+        grid = Grid(lo, hi, value.shape, periodic)
+        return cls(grid=grid, value=value, times=contents["times"], values=contents.get("values"),
+                   hit_time=contents.get("hit_time"), metadata=metadata)
+
+
+def _json_default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return str(obj)
+
+
+def boundary_touch(value, grid: Grid):
+    """Where the set ``value <= 0`` reaches a non-periodic domain edge.
+
+    A set clipped by the domain is the usual silent error of grid-based reachability:
+    the answer inside is no longer the answer of the unbounded problem.
+
+    Returns
+    -------
+    list of (axis, side) with side "lo" or "hi".
+    """
+    value = grid.check_values(value)
+    touches = []
+    for k in range(grid.ndim):
+        if grid.periodic[k]:
+            continue
+        for side, index in (("lo", 0), ("hi", -1)):
+            face = np.take(value, index, axis=k)
+            if np.any(face <= 0):
+                touches.append((k, side))
+    return touches

@@ -1,0 +1,414 @@
+"""The solve loop: backward reachable sets (BRS) and tubes (BRT), with obstacles.
+
+Time is time-to-go ``tau`` from 0 to the horizon.  A BRS solves ``dV/dtau = H(x, grad V)``;
+a BRT solves ``dV/dtau = min(0, H)`` (the set only grows); obstacles (states the pursuer
+may not pass through) are imposed after every step by ``V = max(V, -obstacle)``.
+
+The outer loop is Python (progress, stop criteria, Ctrl-C); each Runge-Kutta stage is one
+call of the fused kernel of :mod:`hjreach.kernels`.  The step is CFL-adaptive,
+``dt = cfl / sum_i(max_x alpha_i / dx_i)``, measured at the first stage of each step and
+used by every stage, and shortened to land exactly on each output time.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numba import njit, prange
+
+from . import stencils
+from .dynamics import Dynamics
+from .grid import Grid
+from .kernels import stage_kernel
+from .result import Result
+
+__all__ = ["SolverSettings", "solve", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES"]
+
+#: Registry of TVD Runge-Kutta integrators (Shu-Osher form): name -> order.
+TIME_INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3}
+#: Lax-Friedrichs dissipation variants: global (GLF), local in the derivative's own axis
+#: (LLF), local in every axis (LLLF), as named in ToolboxLS.
+DISSIPATIONS = {"global": 0, "local": 1, "locallocal": 2}
+MODES = ("brt", "brs")
+DTYPES = ("float64", "float32")
+_STEP_LIMIT = 10_000_000
+
+
+def _choice(name, value, allowed):
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Numerical settings of a solve.
+
+    Parameters
+    ----------
+    scheme : {"upwind1", "eno2", "eno3", "weno5"}
+        Spatial scheme for the one-sided derivatives.
+    time_integrator : {"rk1", "rk2", "rk3"}
+        TVD Runge-Kutta order.
+    cfl : float in (0, 1]
+        CFL number.
+    dissipation : {"global", "local", "locallocal"}
+        Lax-Friedrichs variant.
+    dtype : {"float64", "float32"}
+        Storage type of the value arrays (arithmetic is float64 either way).
+    weno_epsilon : {"local", "global"}
+        WENO5 smoothness epsilon (see :mod:`hjreach.stencils`).
+    """
+
+    scheme: str = "weno5"
+    time_integrator: str = "rk3"
+    cfl: float = 0.75
+    dissipation: str = "global"
+    dtype: str = "float64"
+    weno_epsilon: str = "local"
+
+    def __post_init__(self):
+        _choice("scheme", self.scheme, tuple(stencils.SCHEMES))
+        _choice("time_integrator", self.time_integrator, tuple(TIME_INTEGRATORS))
+        _choice("dissipation", self.dissipation, tuple(DISSIPATIONS))
+        _choice("dtype", self.dtype, DTYPES)
+        _choice("weno_epsilon", self.weno_epsilon, ("local", "global"))
+        try:
+            cfl = float(self.cfl)
+        except (TypeError, ValueError):
+            raise ValueError(f"cfl must be a number in (0, 1], got {self.cfl!r}") from None
+        if not (0.0 < cfl <= 1.0):
+            raise ValueError(f"cfl must be in (0, 1], got {self.cfl!r}")
+        object.__setattr__(self, "cfl", cfl)
+
+    @classmethod
+    def accuracy(cls, name: str, **kwargs) -> "SolverSettings":
+        """Named pairings of space and time order: low (upwind1 + rk1), medium (eno2 + rk2),
+        high (eno3 + rk3), very_high (weno5 + rk3)."""
+        table = {"low": ("upwind1", "rk1"), "medium": ("eno2", "rk2"), "high": ("eno3", "rk3"),
+                 "very_high": ("weno5", "rk3")}
+        if name not in table:
+            raise ValueError(f"accuracy must be one of {', '.join(table)}, got {name!r}")
+        scheme, rk = table[name]
+        return cls(scheme=scheme, time_integrator=rk, **kwargs)
+
+
+# ---------------------------------------------------------------------------- small kernels
+@njit(cache=True, parallel=True)
+def _axpy(y, x, dt):
+    """x <- y + dt * x (in place)."""
+    for i in prange(x.size):
+        x[i] = y[i] + dt * x[i]
+
+
+@njit(cache=True, parallel=True)
+def _post_step(new, old, obstacle, use_obstacle, hit, use_hit, t0, dt):
+    """Obstacle, first-hitting time and the largest change of one step, in one pass."""
+    n = new.size
+    nblocks = min(n, 256)
+    change = np.zeros(nblocks)
+    per = (n + nblocks - 1) // nblocks
+    for blk in prange(nblocks):
+        m = 0.0
+        for i in range(blk * per, min(n, (blk + 1) * per)):
+            v = new[i]
+            if use_obstacle:
+                o = -obstacle[i]
+                if o > v:
+                    v = o
+                    new[i] = v
+            if use_hit and v <= 0.0 and hit[i] == np.inf:
+                u = old[i]
+                if u > 0.0:
+                    hit[i] = t0 + dt * (u / (u - v))
+                else:
+                    hit[i] = t0
+            d = abs(v - old[i])
+            if d > m:
+                m = d
+        change[blk] = m
+    return change.max()
+
+
+# ---------------------------------------------------------------------------- validation
+def _check_array(name, arr, grid):
+    arr = np.asarray(arr)
+    if arr.shape != grid.shape:
+        raise ValueError(f"{name} must have the grid's shape {grid.shape}, got {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.number):
+        raise TypeError(f"{name} must be numeric, got dtype {arr.dtype}")
+    if np.isnan(arr).any():
+        raise ValueError(f"{name} contains NaN at {int(np.isnan(arr).sum())} grid node(s)")
+    if np.isinf(arr).any():
+        raise ValueError(f"{name} contains infinite values; use a signed distance")
+    return arr
+
+
+def _output_times(times, horizon):
+    if times is None:
+        return np.array([horizon])
+    if isinstance(times, str):
+        raise ValueError(f"times must be None or a sequence of output times, got {times!r}")
+    t = np.asarray(times, dtype=np.float64).ravel()
+    if t.size == 0 or not np.all(np.isfinite(t)):
+        raise ValueError(f"times must be a non-empty sequence of finite numbers, got {times!r}")
+    if np.any(t <= 0) or np.any(t > horizon * (1 + 1e-12)):
+        raise ValueError(f"times must lie in (0, horizon={horizon}], got {t.tolist()}")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError(f"times must be strictly increasing, got {t.tolist()}")
+    if t[-1] < horizon:
+        t = np.append(t, horizon)
+    return t
+
+
+def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol):
+    if not isinstance(grid, Grid):
+        raise TypeError(f"grid must be an hjreach.Grid, got {type(grid).__name__}")
+    if not isinstance(dynamics, Dynamics):
+        raise TypeError(f"dynamics must be an hjreach.Dynamics, got {type(dynamics).__name__}")
+    if dynamics.ndim != grid.ndim:
+        raise ValueError(f"dynamics has {dynamics.ndim} states {dynamics.state_names} but the grid has "
+                         f"{grid.ndim} axes")
+    if settings is None:
+        settings = SolverSettings()
+    if not isinstance(settings, SolverSettings):
+        raise TypeError(f"settings must be an hjreach.SolverSettings, got {type(settings).__name__}")
+    _choice("mode", mode, MODES)
+    _choice("keep", keep, ("last", "all"))
+    try:
+        horizon = float(horizon)
+    except (TypeError, ValueError):
+        raise ValueError(f"horizon must be a number > 0, got {horizon!r}") from None
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise ValueError(f"horizon must be a finite number > 0, got {horizon}")
+    hw = stencils.HALF_WIDTH[settings.scheme]
+    for k, n in enumerate(grid.shape):
+        if n < 2 * hw + 1:
+            raise ValueError(f"grid axis {k} has {n} points but scheme {settings.scheme!r} needs at least "
+                             f"{2 * hw + 1}")
+    target = _check_array("target", target, grid)
+    if obstacle is not None:
+        obstacle = _check_array("obstacle", obstacle, grid)
+    if convergence_tol is not None:
+        convergence_tol = float(convergence_tol)
+        if not convergence_tol > 0:
+            raise ValueError(f"convergence_tol must be > 0, got {convergence_tol}")
+    return settings, horizon, target, obstacle, convergence_tol
+
+
+# ---------------------------------------------------------------------------- solver
+class _Stepper:
+    """Buffers and kernel calls of one solve."""
+
+    def __init__(self, grid, dynamics, settings, mode):
+        self.grid = grid
+        self.settings = settings
+        self.dtype = np.dtype(settings.dtype)
+        ham, pb = dynamics.kernel_functions()
+        self.kernel = stage_kernel(ham, pb, grid.ndim)
+        self.params = dynamics.params
+        self.bounds_depend_on_p = bool(dynamics.bounds_depend_on_p)
+        self.shape = np.array(grid.shape, dtype=np.int64)
+        self.lo = np.array(grid.lo, dtype=np.float64)
+        self.dx = np.array(grid.spacing, dtype=np.float64)
+        self.inv_dx = 1.0 / self.dx
+        self.periodic = np.array(grid.periodic, dtype=np.bool_)
+        self.code, self.hw, _ = stencils.SCHEMES[settings.scheme]
+        self.dmode = DISSIPATIONS[settings.dissipation]
+        self.clamp = mode == "brt"
+        self.order = TIME_INTEGRATORS[settings.time_integrator]
+        self.nlines = grid.size // grid.shape[-1]
+        self.alpha_max = np.zeros((self.nlines, grid.ndim))
+        self.no_range = np.zeros(grid.ndim)
+
+    def _eps(self, flat):
+        if self.code == 3 and self.settings.weno_epsilon == "global":
+            return stencils.weno_global_eps(flat.reshape(self.grid.shape), self.grid.spacing, self.grid.periodic)
+        return np.full(self.grid.ndim, -1.0)
+
+    def rate(self, v, out, combine=False, y0=None, dt=0.0, a=0.0, b=0.0):
+        """One stage: rate (or RK combination) of ``v`` into ``out``; returns the CFL bound
+        ``sum_i max alpha_i / dx_i``."""
+        eps = self._eps(v)
+        if self.dmode == 1 or (self.dmode == 0 and self.bounds_depend_on_p):
+            plo, phi = stencils.derivative_ranges(v, self.shape, self.periodic, self.dx, self.code, self.hw, eps)
+        else:
+            plo = phi = self.no_range
+        self.kernel(v, v if y0 is None else y0, out, self.shape, self.lo, self.dx, self.periodic, self.code,
+                    self.hw, eps, self.dmode, plo, phi, self.params, self.clamp, combine, dt, a, b,
+                    self.alpha_max)
+        return float(np.dot(self.alpha_max.max(axis=0), self.inv_dx))
+
+    def step(self, V, bufs, dt_max):
+        """One TVD-RK step from ``V``; returns (new array, dt, buffers)."""
+        K, Y = bufs
+        bound = self.rate(V, K)
+        dt = self.settings.cfl / bound if bound > 0 else np.inf
+        dt = min(dt, dt_max)
+        _axpy(V, K, dt)  # K = V + dt L(V)
+        if self.order == 1:
+            return K, dt, (V, Y)
+        if self.order == 2:
+            self.rate(K, Y, True, V, dt, 0.5, 0.5)
+            return Y, dt, (K, V)
+        self.rate(K, Y, True, V, dt, 0.75, 0.25)
+        self.rate(Y, K, True, V, dt, 1.0 / 3.0, 2.0 / 3.0)
+        return K, dt, (V, Y)
+
+    def warm_up(self):
+        """Compile (or load from cache) every kernel on a tiny grid of the same kind."""
+        n = 2 * self.hw + 2
+        tiny = Grid(self.grid.lo, self.grid.hi, (n,) * self.grid.ndim, self.grid.periodic)
+        saved = (self.shape, self.dx, self.inv_dx, self.alpha_max, self.nlines, self.grid)
+        self.shape = np.array(tiny.shape, dtype=np.int64)
+        self.dx = np.array(tiny.spacing)
+        self.inv_dx = 1.0 / self.dx
+        self.nlines = tiny.size // n
+        self.alpha_max = np.zeros((self.nlines, tiny.ndim))
+        self.grid = tiny
+        try:
+            v = np.linspace(-1.0, 1.0, tiny.size).astype(self.dtype)
+            bufs = (np.empty_like(v), np.empty_like(v))
+            new, dt, _ = self.step(v, bufs, 1e-3)
+            hit = np.full(v.size, np.inf)
+            _post_step(new, v, v, True, hit, True, 0.0, 1e-3)
+            _post_step(new, v, v, False, hit, False, 0.0, 1e-3)
+        finally:
+            self.shape, self.dx, self.inv_dx, self.alpha_max, self.nlines, self.grid = saved
+
+
+def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacle=None, times=None,
+          keep="last", convergence_tol=None, hitting_time=False, progress=None, metadata=None,
+          max_steps=_STEP_LIMIT):
+    """Compute a backward reachable tube or set.
+
+    Parameters
+    ----------
+    grid : Grid
+    dynamics : Dynamics
+        The game (Hamiltonian and dissipation bounds).
+    target : ndarray, grid shape
+        Target set as a value array, negative inside (a signed distance is best).
+    horizon : float
+        Final time-to-go (seconds, in the game's time unit), > 0.
+    settings : SolverSettings, optional
+    mode : {"brt", "brs"}
+        Tube (the set of states that reach the target at *some* time-to-go up to the
+        horizon) or set (reach it *at* the horizon).
+    obstacle : ndarray, optional
+        States with ``obstacle < 0`` are forbidden to the pursuer (reach-avoid).
+    times : sequence of float, optional
+        Output times in (0, horizon]; the horizon is always the last.
+    keep : {"last", "all"}
+        Keep only the last value array, or the value at every output time (``values``,
+        with the target at time 0 first).
+    convergence_tol : float, optional
+        Stop early once the largest change of ``V`` per unit time falls below this.
+    hitting_time : bool
+        Also record, per node, the earliest time-to-go at which ``V <= 0`` (linear in time
+        within a step): the time to capture under optimal play.
+    progress : callable(tau, horizon, steps), optional
+        Called after every step.
+    metadata : dict, optional
+        Merged into the result's metadata (``game``, ``parameters``, ...).
+    max_steps : int
+        Guard against runaway solves.
+
+    Returns
+    -------
+    Result
+    """
+    settings, horizon, target, obstacle, convergence_tol = _validate(
+        grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol)
+    out_times = _output_times(times, horizon)
+    grid.check_memory(settings.dtype)
+
+    t_compile = time.perf_counter()
+    stepper = _Stepper(grid, dynamics, settings, mode)
+    stepper.warm_up()
+    compile_time = time.perf_counter() - t_compile
+
+    dtype = stepper.dtype
+    V = np.ascontiguousarray(target, dtype=dtype).ravel().copy()
+    bufs = (np.empty_like(V), np.empty_like(V))
+    obst = np.ascontiguousarray(obstacle, dtype=dtype).ravel() if obstacle is not None else V[:1]
+    if obstacle is not None:
+        np.maximum(V, -obst, out=V)
+    hit = None
+    if hitting_time:
+        hit = np.full(V.size, np.inf)
+        hit[V <= 0] = 0.0
+    hit_arg = hit if hit is not None else np.empty(1)
+    kept = [V.reshape(grid.shape).copy()] if keep == "all" else []
+    kept_times = [0.0] if keep == "all" else []
+
+    t0 = time.perf_counter()
+    tau = 0.0
+    steps = 0
+    dt_min, dt_max_seen = np.inf, 0.0
+    converged = False
+    for t_out in out_times:
+        while tau < t_out * (1 - 1e-14):
+            if steps >= max_steps:
+                raise RuntimeError(f"solve stopped after max_steps={max_steps} steps at tau={tau}")
+            remaining = t_out - tau
+            new, dt, spare = stepper.step(V, bufs, remaining)
+            if dt >= remaining * (1 - 1e-12):
+                dt = remaining
+            change = _post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
+            bufs = spare
+            V = new
+            tau = t_out if dt == remaining else tau + dt
+            steps += 1
+            dt_min, dt_max_seen = min(dt_min, dt), max(dt_max_seen, dt)
+            if progress is not None:
+                progress(tau, horizon, steps)
+            if convergence_tol is not None and change / dt < convergence_tol:
+                converged = True
+                break
+        if keep == "all":
+            kept.append(V.reshape(grid.shape).copy())
+            kept_times.append(tau)
+        if converged:
+            break
+    wall = time.perf_counter() - t0
+
+    meta = {
+        "game": getattr(dynamics, "name", type(dynamics).__name__),
+        "parameters": dynamics.parameters(),
+        "state_names": list(dynamics.state_names),
+        "scheme": settings.scheme,
+        "time_integrator": settings.time_integrator,
+        "cfl": settings.cfl,
+        "dissipation": settings.dissipation,
+        "weno_epsilon": settings.weno_epsilon,
+        "dtype": settings.dtype,
+        "mode": mode,
+        "horizon": horizon,
+        "final_time": tau,
+        "converged": converged,
+        "steps": steps,
+        "dt_min": dt_min if steps else None,
+        "dt_max": dt_max_seen if steps else None,
+        "wall_time_s": wall,
+        "compile_time_s": compile_time,
+        "obstacle": obstacle is not None,
+        "version": _version(),
+    }
+    if metadata:
+        meta.update(metadata)
+    value = V.reshape(grid.shape).copy()
+    return Result(
+        grid=grid, value=value,
+        times=np.array(kept_times if keep == "all" else [tau]),
+        values=np.stack(kept) if keep == "all" else None,
+        hit_time=hit.reshape(grid.shape) if hit is not None else None,
+        metadata=meta,
+    )
+
+
+def _version():
+    from . import __version__
+
+    return __version__
