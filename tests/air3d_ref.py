@@ -35,3 +35,32 @@ class Air3DReference(hjreach.Dynamics):
 
     def __init__(self, va=5.0, vb=5.0, ua=1.0, ub=1.0):
         super().__init__(np.array([va, vb, ua, ub]))
+
+
+# The same game through the generic control-affine route.
+from hjreach.control_affine import ControlAffineDynamics, box_inputs  # noqa: E402
+
+
+@njit(cache=True)
+def air3d_drift(x, prm):
+    return (-prm[0] + prm[1] * math.cos(x[2]), prm[1] * math.sin(x[2]), 0.0)
+
+
+@njit(cache=True)
+def air3d_pursuer_matrix(x, prm):  # the pursuer b turns the relative heading
+    return ((0.0,), (0.0,), (1.0,))
+
+
+@njit(cache=True)
+def air3d_evader_matrix(x, prm):  # the evader a owns the frame
+    return ((x[1],), (-x[0],), (-1.0,))
+
+
+class Air3DControlAffine(ControlAffineDynamics):
+    state_names = ("x", "y", "psi")
+    drift = air3d_drift
+    pursuer_matrix = air3d_pursuer_matrix
+    evader_matrix = air3d_evader_matrix
+
+    def __init__(self, va=5.0, vb=5.0, ua=1.0, ub=1.0):
+        super().__init__([va, vb], box_inputs([-ub], [ub]), box_inputs([-ua], [ua]))
