@@ -11,6 +11,15 @@ force tracking), :mod:`wmr.equivalent` (minimum turning radius, Table I), :mod:`
 from .params import DEFAULT, RobotParams
 from .traction import LATERAL, LONGITUDINAL, MagicFormula
 from .model import STATE_NAMES, RollingRobot, SimRecord, SlippingRobot, simulate
+from .esc import ESCGains, LateralTractionObserver, TurnController, run_turn
+from .equivalent import (equivalent_pursuer, hc_whole_plane_capture, max_turn_rate,
+                         min_turn_radius_esc, min_turn_radius_formula, table_one)
+from .pursuer import SlippingPursuer
+from .scenarios import list_scenarios, plot_scenario, register, run_scenario
 
 __all__ = ["DEFAULT", "RobotParams", "LATERAL", "LONGITUDINAL", "MagicFormula", "STATE_NAMES",
-           "RollingRobot", "SimRecord", "SlippingRobot", "simulate"]
+           "RollingRobot", "SimRecord", "SlippingRobot", "simulate", "ESCGains",
+           "LateralTractionObserver", "TurnController", "run_turn", "equivalent_pursuer",
+           "hc_whole_plane_capture", "max_turn_rate", "min_turn_radius_esc",
+           "min_turn_radius_formula", "table_one", "SlippingPursuer", "list_scenarios",
+           "plot_scenario", "register", "run_scenario"]
