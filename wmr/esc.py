@@ -12,6 +12,10 @@ Four parts run once per control period (zero-order hold, default 1 ms) in one ji
    ``2 N T / T_f``; a boundary layer ``sgn -> sat(zbar / eps)`` with the default
    ``eps = 2 N T d / I`` (loop gain 1/2 per period inside the layer) removes the ripple and keeps the
    sliding-mode reaching behaviour outside the layer. ``observer_boundary=0`` gives the pure sgn.
+   Measured on the 4.2 sharp turn (1 ms period): with the boundary layer the estimate is within
+   0.1 % of the peak of F3; with the pure sgn and T_f = 10 ms the ripple (7 % of the peak) breaks
+   the ESC (F3 stays near 0); with the pure sgn and T_f = 50 ms the ESC works but the estimate
+   errs by 4 % and F3 sits within 5 % of the peak only 80 % of the time.
 2. **Extremum-seeking turn** (3.45)-(3.54). ``e = F3 - F3_r`` with ``F3_r`` an upper bound of F3,
    sliding variable ``s = e + lambda int e`` (3.49), control ``u1 = F1 - F2 = -(A_bar + gamma
    Phi(s)) / B`` (3.52) with ``B = -d b / I`` (3.48), ``A_bar`` (3.47) evaluated with the observer's
@@ -21,7 +25,10 @@ Four parts run once per control period (zero-order hold, default 1 ms) in one ji
    A right turn is the mirror image: the kernel maximises ``sigma F3`` with ``sigma = -1`` and
    mirrored ``eta_dot``, ``omega``, ``u1`` (A in (3.47) is odd under the mirror).
    The default upper bound is ``F3_r = 1.25 mu M g`` (the Coulomb bound with a 25 % margin; the
-   calibrated curve peaks at 1.055 mu M g).
+   calibrated curve peaks at 1.055 mu M g). Defaults ``lambda = 0.5`` (the seed's) and
+   ``alpha = 5 N`` (the seed's 0.5 does not slide in a sampled loop with a filtered estimate: see
+   :class:`ESCGains`); ``gamma = 0.2`` m/s^2. With ``lambda = 0.5`` F3 climbs to the peak in
+   about 4 s from straight running (e' = -lambda e while sliding).
 3. **Forward-velocity sliding mode** (3.55)-(3.59) with ``s = v - v_r``,
    ``s' = u2 / M + C``, ``C = omega (eta_dot + d omega)``: the stabilising law is
    ``u2 = F1 + F2 = -M C_bar - M k sgn(s)``. The seed prints ``+ M k sgn(s)``, which drives s away
@@ -46,7 +53,9 @@ Measurements assumed: the full state except the traction forces (pose, v, eta_do
 speeds); F3 comes from the observer, F1, F2 from the wheel equation.
 
 Seed typos noted here: (3.59) sign (above); (6.5)'s moment balance prints ``(F1 - F2) r`` for
-``(F1 - F2) b``; the observer equations print "Ir" for the product I r.
+``(F1 - F2) b``; the observer equations print "Ir" for the product I r; (3.45) cites
+"(2.11)-(2.55)" for (2.1)-(2.5); the symbol alpha is both the traction slope of (3.1) (20) and the
+period of Phi (0.5). (3.45)-(3.48) and (3.55) were re-derived and agree with the model (tested).
 """
 
 from __future__ import annotations

@@ -27,7 +27,8 @@ Equations (body frame at P0, from (2.1a)-(2.5); Pc lies d ahead of P0)
     I_w theta_i'' = tau_i - F_i r                                             (2.1b)
     x' = v cos phi - eta_dot sin phi,  y' = v sin phi + eta_dot cos phi,  phi' = omega
 
-with the slips (2.2) ``sr_i = (r theta_i' - v_i) / |v_i|`` and ``sa = atan(eta_dot / |v|)`` and the
+with the slips (2.2) ``sr_i = (r theta_i' - v_i) / |v_i|`` and ``sa = atan(eta_dot / |v|)`` (the
+seed's text labels them the other way round, "slip angle (sr) and slip ratio (sa)": a typo) and the
 forces ``F_i = LONGITUDINAL(sr_i, mu)``, ``F3 = -LATERAL(sa, mu)`` (:mod:`wmr.traction`; with
 ``traction="linear"`` the small-slip model (3.1): ``F_i = alpha sr_i``,
 ``F3 = beta eta_dot (1/|v1| + 1/|v2|)``). These reproduce the seed's (3.45) and (3.55) exactly.

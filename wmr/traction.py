@@ -224,12 +224,16 @@ class MagicFormula:
     def force(self, slip, mu):
         """Force F(S) at friction mu, N. ``slip`` scalar or array."""
         d, b, c, e = self.coefficients(mu)
+        if type(slip) is float or type(slip) is int:      # scalar fast path (jitted kernel)
+            return _mf_force(float(slip), d, b, c, e)
         s = _asarray(slip, self.slip_name)
         return _out(_mf_force_np(s, d, b, c, e))
 
     def slope(self, slip, mu):
         """Derivative dF/dS at friction mu, N per unit slip. ``slip`` scalar or array."""
         d, b, c, e = self.coefficients(mu)
+        if type(slip) is float or type(slip) is int:
+            return _mf_slope(float(slip), d, b, c, e)
         s = _asarray(slip, self.slip_name)
         return _out(_mf_slope_np(s, d, b, c, e))
 
