@@ -1,0 +1,346 @@
+"""The Homicidal Chauffeur game (seed, section 6.1.1, equations (6.1), (6.2), (6.7)).
+
+A car-like pursuer with speed ``v1`` (m/s) and minimum turning radius ``R`` (m) chases a
+slower evader with speed ``v2 < v1`` that picks its direction freely at every instant.
+Capture occurs when the distance falls to ``l`` (m).
+
+Game coordinates
+----------------
+The state ``(x, y)`` (m) is the evader's position in the pursuer's body frame: the pursuer
+sits at the origin and heads along ``+y``; ``+x`` is the pursuer's right.  The frame is
+right-handed, so counter-clockwise rotations are positive as usual.
+
+* Pursuer control ``phi`` in ``[-1, 1]``: turn rate ``(v1 / R) phi`` (rad/s), positive
+  **counter-clockwise**.  The seed (following Isaacs) counts ``phi`` positive clockwise, so
+  its (6.1) reads with ``-phi`` in place of our ``phi``; the Hamiltonian is the same.
+* Evader control ``psi``: its direction in the game frame, velocity
+  ``v2 (sin psi, cos psi)``; ``psi = 0`` is the pursuer's heading, ``psi = pi/2`` its right.
+
+Dynamics::
+
+    xdot =  (v1/R) phi y + v2 sin psi
+    ydot = -(v1/R) phi x - v1 + v2 cos psi
+
+Hamiltonian (the pursuer minimises, the evader maximises ``p . f``)::
+
+    H(x, p) = -v1 p_y - (v1/R) |x p_y - y p_x| + v2 |p|
+
+with optimal controls ``phi* = -sign(p_x y - p_y x)`` and ``psi* = atan2(p_x, p_y)``.
+The target is the capture disc ``sqrt(x^2 + y^2) - l``.
+
+Criterion (6.2): the whole plane is the capture region iff
+``l / R > sqrt(1 - g^2) + g asin(g) - 1`` with ``g = v2 / v1``.  Its slip form (6.7) puts the
+equivalent pursuer's radius (6.6), ``R = M (v1^2 + eta^2) cos(theta) / max F3`` with
+``tan(theta) = eta / v1``, into (6.2).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hjreach import Dynamics
+from hjreach import targets as _targets
+
+from . import _checks
+
+__all__ = [
+    "HomicidalChauffeur",
+    "hamiltonian",
+    "partial_bounds",
+    "whole_plane_threshold",
+    "capture_margin",
+    "whole_plane_capture",
+    "whole_plane_capture_slip",
+    "isaacs_capture_region",
+    "polygon_area",
+]
+
+
+# --------------------------------------------------------------------------- kernels
+# params = [v1, v2, R, l]
+
+
+@njit(cache=True)
+def hamiltonian(x, p, params):
+    """H(x, p) = -v1 p_y - (v1/R)|x p_y - y p_x| + v2 |p| (see the module docstring)."""
+    v1 = params[0]
+    v2 = params[1]
+    w = v1 / params[2]
+    px = p[0]
+    py = p[1]
+    return -v1 * py - w * abs(x[0] * py - x[1] * px) + v2 * math.sqrt(px * px + py * py)
+
+
+@njit(cache=True)
+def partial_bounds(x, p_lo, p_hi, params):
+    """Bounds on |dH/dp_x| and |dH/dp_y| over all costates (the largest |xdot|, |ydot|)."""
+    v1 = params[0]
+    v2 = params[1]
+    w = v1 / params[2]
+    return (w * abs(x[1]) + v2, v1 + w * abs(x[0]) + v2)
+
+
+# --------------------------------------------------------------------------- criterion
+
+
+def whole_plane_threshold(g: float) -> float:
+    """Right-hand side of (6.2): ``sqrt(1 - g^2) + g asin(g) - 1``.
+
+    Parameters
+    ----------
+    g : float
+        Speed ratio ``v2 / v1``, in ``(0, 1)``.
+    """
+    g = _checks.number("g", g, positive=True)
+    if not g < 1.0:
+        raise ValueError(f"g (speed ratio v2/v1) must be < 1, got {g!r}")
+    return math.sqrt(1.0 - g * g) + g * math.asin(g) - 1.0
+
+
+def capture_margin(g: float, l_over_R: float) -> float:
+    """``l/R`` minus the threshold of (6.2): positive where the whole plane is capture."""
+    l_over_R = _checks.number("l_over_R", l_over_R, positive=True)
+    return l_over_R - whole_plane_threshold(g)
+
+
+def whole_plane_capture(v1: float, v2: float, R: float, l: float) -> bool:
+    """Criterion (6.2): True when every initial position is in the capture region.
+
+    Parameters
+    ----------
+    v1, v2 : float
+        Pursuer and evader speed (m/s), ``v1 > v2 > 0``.
+    R : float
+        Pursuer's minimum turning radius (m).
+    l : float
+        Capture radius (m).
+    """
+    v1, v2, R, l = _check_parameters(v1, v2, R, l)
+    return capture_margin(v2 / v1, l / R) > 0.0
+
+
+def whole_plane_capture_slip(l: float, max_lateral_force: float, mass: float, v1: float,
+                             v2: float, eta_opt: float) -> bool:
+    """Criterion (6.7): (6.2) with the slipping pursuer's equivalent radius (6.6).
+
+    Parameters
+    ----------
+    l : float
+        Capture radius (m).
+    max_lateral_force : float
+        Peak lateral traction force ``max F3`` (N).
+    mass : float
+        Robot mass ``M`` (kg).
+    v1, v2 : float
+        Pursuer and evader speed (m/s), ``v1 > v2 > 0``.
+    eta_opt : float
+        Lateral slip velocity at the force peak (m/s), ``>= 0``.
+
+    Returns
+    -------
+    bool
+        True when the whole plane is the capture region.
+    """
+    F3 = _checks.number("max_lateral_force", max_lateral_force, positive=True)
+    M = _checks.number("mass", mass, positive=True)
+    eta = _checks.number("eta_opt", eta_opt, nonnegative=True)
+    v1f = _checks.number("v1", v1, positive=True)
+    theta = math.atan2(eta, v1f)
+    R = M * (v1f * v1f + eta * eta) * math.cos(theta) / F3
+    return whole_plane_capture(v1, v2, R, l)
+
+
+def isaacs_capture_region(v1: float, v2: float, R: float, l: float, max_step: float = None):
+    """Boundary of the bounded capture region from Isaacs' barrier, or None.
+
+    The usable part of the capture circle is the front arc ``|a| < acos(v2/v1)`` (``a``
+    measured from ``+y``).  From its right end the barrier is the semipermeable curve traced
+    backward in time by the characteristic equations ``x' = -dH/dp``, ``p' = dH/dx``
+    (``' = d/dtau``) with the outward normal as the terminal costate and the switching
+    function ``x p_y - y p_x`` negative (the pursuer's ``phi = -1``).  Where (6.2) fails the
+    curve reaches the ``y`` axis with the switching sign unchanged, and together with its
+    mirror image and the rear arc of the capture circle it encloses the capture region.
+    Where (6.2) holds the switching function changes sign first: the barrier ends and no
+    bounded region is enclosed (the function returns None).
+
+    Parameters
+    ----------
+    v1, v2, R, l : float
+        Game parameters (m/s, m/s, m, m).
+    max_step : float, optional
+        Largest integration step in time (s); default ``l / (50 v1)``.
+
+    Returns
+    -------
+    ndarray of shape (m, 2) or None
+        Closed boundary polygon, counter-clockwise, in game coordinates (m).
+    """
+    from scipy.integrate import solve_ivp
+
+    v1, v2, R, l = _check_parameters(v1, v2, R, l)
+    w = v1 / R
+    a = math.acos(v2 / v1)
+    step = l / (50.0 * v1) if max_step is None else _checks.number("max_step", max_step, positive=True)
+
+    def rhs(tau, z):
+        x, y, px, py = z
+        n = math.hypot(px, py)
+        # s = -1 on the right barrier: dH/dp = (-w y + v2 px/n, -v1 + w x + v2 py/n)
+        return [w * y - v2 * px / n, v1 - w * x - v2 * py / n, w * py, -w * px]
+
+    def on_axis(tau, z):
+        return z[0]
+
+    def switches(tau, z):
+        return z[0] * z[3] - z[1] * z[2]
+
+    on_axis.terminal = True
+    on_axis.direction = -1
+    switches.terminal = True
+    switches.direction = 1
+    z0 = [l * math.sin(a), l * math.cos(a), math.sin(a), math.cos(a)]
+    # the switching function starts at 0 and turns negative at once; start the event watch
+    # after a short first leg so that the start itself is not taken for a switch
+    lead = solve_ivp(rhs, [0.0, 1e-3 * l / v1], z0, max_step=step, rtol=1e-10, atol=1e-12)
+    horizon = 1e3 * (R + l) / (v1 - v2)
+    sol = solve_ivp(rhs, [lead.t[-1], horizon], lead.y[:, -1], events=(on_axis, switches),
+                    max_step=step, rtol=1e-10, atol=1e-12)
+    if sol.status != 1 or len(sol.t_events[0]) == 0:
+        return None
+    right = np.concatenate([lead.y[:2].T, sol.y[:2, 1:].T, sol.y_events[0][:1, :2]])
+    right[-1, 0] = 0.0
+    # rear arc from the right end of the usable part down and around to the left end, the
+    # left barrier up to the axis, the right barrier back down (clockwise), then reversed
+    arc = np.linspace(a, 2 * math.pi - a, 200)
+    rear = np.stack([l * np.sin(arc), l * np.cos(arc)], axis=1)
+    left = right * np.array([-1.0, 1.0])
+    return np.concatenate([rear, left[1:], right[::-1][1:-1]])[::-1].copy()
+
+
+def polygon_area(polygon) -> float:
+    """Area of a closed polygon (shoelace formula), positive if counter-clockwise."""
+    xy = np.asarray(polygon, dtype=np.float64)
+    x, y = xy[:, 0], xy[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def _check_parameters(v1, v2, R, l):
+    v1 = _checks.number("v1", v1, positive=True)
+    v2 = _checks.number("v2", v2, positive=True)
+    R = _checks.number("R", R, positive=True)
+    l = _checks.number("l", l, positive=True)
+    if not v1 > v2:
+        raise ValueError(f"v1 (pursuer speed) must be > v2 (evader speed), got v1={v1!r}, v2={v2!r}")
+    return v1, v2, R, l
+
+
+# --------------------------------------------------------------------------- game
+
+
+class HomicidalChauffeur(Dynamics):
+    """The Homicidal Chauffeur in the pursuer's frame (see the module docstring).
+
+    Parameters
+    ----------
+    v1 : float
+        Pursuer speed (m/s).
+    v2 : float
+        Evader speed (m/s), ``0 < v2 < v1``.
+    R : float
+        Pursuer's minimum turning radius (m); its turn-rate bound is ``v1 / R`` (rad/s).
+    l : float
+        Capture radius (m).
+    """
+
+    name = "homicidal-chauffeur"
+    state_names = ("x", "y")
+    parameter_names = ("v1", "v2", "R", "l")
+    bounds_depend_on_p = False
+    control_bounds = ("pursuer: phi in [-1, 1], turn rate (v1/R) phi, + counter-clockwise; "
+                      "evader: heading psi (rad) in the game frame, velocity v2 (sin psi, cos psi)")
+    hamiltonian = staticmethod(hamiltonian)
+    partial_bounds = staticmethod(partial_bounds)
+
+    def __init__(self, v1: float, v2: float, R: float, l: float):
+        self.v1, self.v2, self.R, self.l = _check_parameters(v1, v2, R, l)
+        super().__init__([self.v1, self.v2, self.R, self.l])
+
+    def __repr__(self):
+        return f"HomicidalChauffeur(v1={self.v1!r}, v2={self.v2!r}, R={self.R!r}, l={self.l!r})"
+
+    # ------------------------------------------------------------------ facts
+    def parameters(self) -> dict:
+        """The game parameters as a plain dict (units: m/s and m)."""
+        return {"v1": self.v1, "v2": self.v2, "R": self.R, "l": self.l}
+
+    @property
+    def speed_ratio(self) -> float:
+        """``g = v2 / v1``."""
+        return self.v2 / self.v1
+
+    @property
+    def pursuer_turn_rate(self) -> float:
+        """Pursuer's turn-rate bound ``v1 / R`` (rad/s)."""
+        return self.v1 / self.R
+
+    @property
+    def capture_radius(self) -> float:
+        return self.l
+
+    def whole_plane_capture(self) -> bool:
+        """Criterion (6.2) for these parameters."""
+        return capture_margin(self.speed_ratio, self.l / self.R) > 0.0
+
+    def target(self, grid) -> np.ndarray:
+        """Capture disc ``sqrt(x^2 + y^2) - l`` on ``grid`` (negative inside)."""
+        return _targets.ball(grid, (0.0, 0.0), self.l, axes=(0, 1))
+
+    # ------------------------------------------------------------------ controls
+    def optimal_controls(self, x, p):
+        """Optimal ``(phi,)`` of the pursuer and ``(psi,)`` of the evader at costate ``p``."""
+        x = np.asarray(x, dtype=np.float64)
+        p = np.asarray(p, dtype=np.float64)
+        phi = -np.sign(p[0] * x[1] - p[1] * x[0])
+        psi = math.atan2(p[0], p[1]) if (p[0] != 0.0 or p[1] != 0.0) else 0.0
+        return np.array([phi]), np.array([psi])
+
+    def dynamics(self, x, u_pursuer, u_evader) -> np.ndarray:
+        """``(xdot, ydot)`` (m/s) for pursuer control ``(phi,)`` and evader heading ``(psi,)``."""
+        w = self.pursuer_turn_rate * float(np.asarray(u_pursuer).ravel()[0])
+        psi = float(np.asarray(u_evader).ravel()[0])
+        return np.array([w * x[1] + self.v2 * math.sin(psi),
+                         -w * x[0] - self.v1 + self.v2 * math.cos(psi)])
+
+    # ------------------------------------------------------------------ world frame
+    def to_game(self, pursuer_pose, evader_pose) -> np.ndarray:
+        """Game state ``(x, y)`` from world poses ``(x, y, heading)`` (heading from +x, CCW).
+
+        Accepts arrays of poses with the pose on the last axis.
+        """
+        p = np.asarray(pursuer_pose, dtype=np.float64)
+        e = np.asarray(evader_pose, dtype=np.float64)
+        dx = e[..., 0] - p[..., 0]
+        dy = e[..., 1] - p[..., 1]
+        c, s = np.cos(p[..., 2]), np.sin(p[..., 2])
+        return np.stack([dx * s - dy * c, dx * c + dy * s], axis=-1)
+
+    def from_game(self, state, reference_pose=(0.0, 0.0, 0.0)):
+        """World poses ``(pursuer, evader)`` for game ``state`` with the pursuer at
+        ``reference_pose``; the evader's heading is set to the pursuer's."""
+        x, y = (float(v) for v in np.asarray(state, dtype=np.float64).ravel()[:2])
+        p = _checks.pose("reference_pose", reference_pose)
+        c, s = math.cos(p[2]), math.sin(p[2])
+        e = np.array([p[0] + x * s + y * c, p[1] - x * c + y * s, p[2]])
+        return p.copy(), e
+
+    def command_from_control(self, role: str, u, pursuer_pose, evader_pose):
+        """World command for a player: the pursuer's turn fraction ``phi`` (+1 = CCW), or
+        the evader's world heading ``theta_P - psi`` (rad)."""
+        u = float(np.asarray(u).ravel()[0])
+        if role == "pursuer":
+            return u
+        if role == "evader":
+            return float(pursuer_pose[2]) - u
+        raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
