@@ -47,8 +47,8 @@ The sigma-process ``x3 = z1 / z3`` needs ``z3 != 0``, and the seed's start [-2, 
 ``z3 = phi = 0``; on ``z3 = 0`` the law above cannot even be evaluated (and with ``n2 = 0`` the
 heading would stay 0). The controller therefore begins with a **pre-rotation**: the same integrator
 structure with ``n1 = 0`` (no forward motion) and ``n2 = (k_pre (z3 - phi_start) - B z4) / D``
-turns the robot on the spot until ``|z3 - phi_start| <= tol * |phi_start|``, then switches (once,
-for good) to the sigma-process law. The default ``phi_start = 1.0`` rad satisfies the seed's
+turns the robot on the spot until ``|z3 - phi_start| <= tol * |phi_start|`` with the yaw rate
+below ``0.05 k1 |phi_start|``, then switches (once, for good) to the sigma-process law. The default ``phi_start = 1.0`` rad satisfies the seed's
 sufficient condition for convergence ``y10 w10 >= 0``, i.e.
 ``z3 (z5 + z6 + (l1 z2 + l2 z1 / z3) / E) >= 0``, at the switch from the seed's start (at rest at
 (-2, -1) it needs ``phi_start >~ 0.87`` rad); :func:`start_condition` evaluates it. After the switch
@@ -196,7 +196,8 @@ class SigmaProcessController:
         ``"corrected"`` (default) uses ``z1 / z3 - d`` in n1 and reaches the origin (module
         docstring).
     switch_tol : float
-        The switch happens when ``|phi - phi_start| <= switch_tol * |phi_start|``.
+        The switch happens when ``|phi - phi_start| <= switch_tol * |phi_start|`` and the yaw
+        rate is below ``0.05 k1 |phi_start|`` (the pre-rotation has come to rest).
 
     Notes
     -----
@@ -253,7 +254,8 @@ class SigmaProcessController:
         self._last_t = t
         x = np.asarray(state, dtype=float)
         phis = self._p[_PHIS]
-        if self._mode == 0 and abs(x[2] - phis) <= self.switch_tol * abs(phis):
+        if self._mode == 0 and abs(x[2] - phis) <= self.switch_tol * abs(phis) \
+                and abs(x[5]) <= 0.05 * self._p[_K1] * abs(phis):
             self._mode = 1
             self.switch_time = float(t)
         if self._mode == 1 and x[2] == 0.0:
