@@ -5,7 +5,11 @@ Modules: :mod:`wmr.params` (robot parameters), :mod:`wmr.traction` (Magic formul
 traction), :mod:`wmr.model` (slipping and rolling robots, :func:`wmr.model.simulate`),
 :mod:`wmr.esc` (sliding-mode extremum-seeking turn, velocity control, lateral traction observer,
 force tracking), :mod:`wmr.equivalent` (minimum turning radius, Table I), :mod:`wmr.pursuer`
-(slipping pursuer for game simulations), :mod:`wmr.scenarios` (named, runnable seed scenarios).
+(slipping pursuer for game simulations), :mod:`wmr.io_linearization` (input-output linearisation:
+position tracking and path following, slip-aware and slip-blind), :mod:`wmr.formation`
+(leader-follower l-psi formation, Procrustes shape distortion), :mod:`wmr.sigma_process`
+(discontinuous regulation), :mod:`wmr.scenarios` and :mod:`wmr.scenarios_tracking` (named,
+runnable seed scenarios).
 """
 
 from .params import DEFAULT, RobotParams
