@@ -307,11 +307,25 @@ class HomicidalChauffeur(Dynamics):
         return np.array([phi]), np.array([psi])
 
     def dynamics(self, x, u_pursuer, u_evader) -> np.ndarray:
-        """``(xdot, ydot)`` (m/s) for pursuer control ``(phi,)`` and evader heading ``(psi,)``."""
-        w = self.pursuer_turn_rate * float(np.asarray(u_pursuer).ravel()[0])
-        psi = float(np.asarray(u_evader).ravel()[0])
-        return np.array([w * x[1] + self.v2 * math.sin(psi),
-                         -w * x[0] - self.v1 + self.v2 * math.cos(psi)])
+        """``(xdot, ydot)`` (m/s) for pursuer control ``(phi,)`` and evader heading ``(psi,)``.
+
+        Broadcasts: controls may be arrays with the control on the last axis.
+        """
+        x = np.asarray(x, dtype=np.float64)
+        w = self.pursuer_turn_rate * np.asarray(u_pursuer, dtype=np.float64)[..., 0]
+        psi = np.asarray(u_evader, dtype=np.float64)[..., 0]
+        xdot = w * x[..., 1] + self.v2 * np.sin(psi)
+        ydot = -w * x[..., 0] - self.v1 + self.v2 * np.cos(psi)
+        return np.stack(np.broadcast_arrays(xdot, ydot), axis=-1)
+
+    def control_samples(self, role: str) -> np.ndarray:
+        """Sampled admissible controls, shape (m, 1): the pursuer's ``phi`` in {-1, 0, 1}
+        (its optimum is bang-bang or straight), the evader's heading every 5 degrees."""
+        if role == "pursuer":
+            return np.array([[-1.0], [0.0], [1.0]])
+        if role == "evader":
+            return np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)[:, None]
+        raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
 
     # ------------------------------------------------------------------ world frame
     def to_game(self, pursuer_pose, evader_pose) -> np.ndarray:

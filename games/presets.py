@@ -225,7 +225,7 @@ PRESETS = MappingProxyType({s.name: s for s in (
              description="ToolboxLS air3D: two cars in the evader's frame, speeds 5, 5 m/s, "
                          "turn bounds 1, 1 rad/s, capture radius 5 m"),
     Scenario("two-cars-fig6.3", "two-cars", {**_AIR3D, "frame": "pursuer"},
-             lo=(-6.0, -10.0, 0.0), hi=(20.0, 10.0, _TWO_PI), shape=(51, 40, 50),
+             lo=(-6.0, -14.0, 0.0), hi=(20.0, 14.0, _TWO_PI), shape=(51, 56, 50),
              periodic=(False, False, True), horizon=2.8,
              description="seed Fig. 6.3: the air3d numbers in the pursuer's frame"),
     Scenario("two-cars-fig6.16", "two-cars",
@@ -459,7 +459,8 @@ def hc_sweep(pairs, *, v1: float = 1.0, l: float = 0.25, half_width: float = 2.0
         ``criterion`` ("whole plane" or "limited"), ``area_t1``, ``area_t2``, ``growth``,
         ``touches``, ``verdict`` ("unbounded" or "bounded"), ``agrees`` (verdict matches
         (6.2)), ``barrier_area`` and ``barrier_reach`` (None where the barrier does not
-        close), ``reach`` (the computed region's largest ``y``).
+        close), ``reach`` (how far ahead of the pursuer, along ``+y``, the computed region
+        reaches; ``nan`` if it leaves the domain).
     """
     from .homicidal_chauffeur import capture_margin, isaacs_capture_region, polygon_area
 
@@ -480,14 +481,13 @@ def hc_sweep(pairs, *, v1: float = 1.0, l: float = 0.25, half_width: float = 2.0
         touches = bool(res.metadata["boundary_touch"])
         verdict = "unbounded" if (touches or growth > growth_tol) else "bounded"
         poly = isaacs_capture_region(v1, g * v1, R, l)
-        Y = res.grid.coordinates()[1]
         row = dict(g=float(g), l_over_R=float(l_over_R), R=R, margin=margin,
                    criterion="whole plane" if margin > 0 else "limited",
                    area_t1=a1, area_t2=a2, growth=growth, touches=touches, verdict=verdict,
                    agrees=(verdict == "unbounded") == (margin > 0),
                    barrier_area=None if poly is None else polygon_area(poly),
                    barrier_reach=None if poly is None else float(poly[:, 1].max()),
-                   reach=float(Y[res.value <= 0].max()))
+                   reach=reach_along(res.grid, res.value, (0.0, 1.0)))
         rows.append(row)
         if progress is not None:
             progress(row)
@@ -505,7 +505,7 @@ def format_hc_sweep(rows) -> str:
         lines.append(f"{r['g']:5.2f} {r['l_over_R']:7.4f} {r['margin']:+8.4f} {r['criterion']:>11} "
                      f"{r['area_t1']:8.4f} {r['area_t2']:8.4f} {100 * r['growth']:6.1f}% "
                      f"{'yes' if r['touches'] else 'no':>5} {r['verdict']:>9} {'yes' if r['agrees'] else 'NO':>5} "
-                     f"{ba:>9} {r['reach']:6.3f} {br:>7}")
+                     f"{ba:>9} {r['reach']:6.3f} {br:>7}".replace("   nan", "     -"))
     return "\n".join(lines)
 
 

@@ -282,35 +282,83 @@ class Sinusoidal(_Steering):
 class OptimalStrategy:
     """Play from a computed value function: the pursuer descends it, the evader ascends it.
 
-    At each call the world poses are converted to the game state, the gradient of
-    ``values`` is interpolated there (``grid.interpolate_gradient``) and the game's
-    closed-form ``optimal_controls`` at that costate give the player's command.  Outside the
-    grid's non-periodic bounds the gradient is unknown and ``fallback`` plays instead.
+    Two ways to turn the value function into a command (``method``):
+
+    ``"gradient"`` (default)
+        The gradient of the value is interpolated at the game state
+        (``grid.interpolate_gradient``) and the game's closed-form ``optimal_controls`` at
+        that costate give the command.
+    ``"lookahead"``
+        A one-step game on the interpolated value: for each of the game's sampled controls
+        (``game.control_samples``) the state is advanced by ``lookahead`` seconds and the
+        evader picks the control maximising the worst value over the pursuer's samples (the
+        pursuer: minimising the best over the evader's).  As the step shrinks this is the
+        same optimisation as the Hamiltonian's, but it also chooses a side where the
+        gradient does not exist, e.g. on a dispersal line where two escapes are equally good
+        and the averaged gradient points between them.
+
+    The value may be one array (a converged tube, or a time-to-capture) or the values of a
+    tube at several times-to-go (``Result.values`` with ``times=Result.times``): then at
+    simulation time ``t`` the strategy plays on ``V(., tau)`` with ``tau = horizon - t``
+    (linear in ``tau`` between stored times), the feedback that keeps a state of
+    ``{V(., horizon) < 0}`` inside the shrinking tube until capture.
+
+    Outside the grid's non-periodic bounds the value is unknown and ``fallback`` plays.
 
     Parameters
     ----------
     game : Dynamics
-        The game whose coordinates ``values`` uses (``to_game``, ``optimal_controls``,
-        ``command_from_control``).
+        The game whose coordinates the value uses (``to_game``, ``optimal_controls``,
+        ``dynamics``, ``control_samples``, ``command_from_control``).
     grid : hjreach.Grid
-    values : ndarray, grid shape
-        A value function (``Result.value``) or a time-to-capture (``Result.hit_time``);
-        non-finite entries (never-reached cells) are replaced by the largest finite value.
+    values : ndarray, grid shape, or (n_times, *grid shape)
+        A value function (``Result.value``), a time-to-capture (``Result.hit_time``; its
+        ``inf`` entries are replaced by the largest finite value), or values over time.
     role : {"pursuer", "evader"}
     fallback : strategy, optional
         Default: :class:`PurePursuit` for the pursuer, :class:`MoveAway` for the evader.
+    method : {"gradient", "lookahead"}
+    lookahead : float, optional
+        Look-ahead time (s) of the ``"lookahead"`` method; default: the time the faster
+        player needs to cross two cells of the finest non-periodic axis.
+    times : array_like, optional
+        Time-to-go (s) of each slice of time-dependent ``values``, increasing.
+    horizon : float, optional
+        Time-to-go at simulation time 0 (default: the last of ``times``).
     """
 
-    def __init__(self, game, grid, values, role: str, fallback=None):
+    def __init__(self, game, grid, values, role: str, fallback=None, method: str = "gradient",
+                 lookahead: float = None, times=None, horizon: float = None):
         self.role = _role(role)
-        values = np.asarray(grid.check_values(values), dtype=np.float64)
+        if method not in ("gradient", "lookahead"):
+            raise ValueError(f"method must be 'gradient' or 'lookahead', got {method!r}")
+        values = np.asarray(values, dtype=np.float64)
+        if values.shape == grid.shape:
+            values = values[None]
+            self.times = None
+        elif values.shape[1:] == grid.shape:
+            if times is None:
+                raise ValueError("times is required with values over time (one per slice)")
+            self.times = np.asarray(times, dtype=np.float64).ravel()
+            if self.times.shape != (values.shape[0],) or np.any(np.diff(self.times) <= 0):
+                raise ValueError(f"times must be {values.shape[0]} increasing times-to-go, got {times!r}")
+        else:
+            raise ValueError(f"values must have the grid's shape {grid.shape} (or one more leading "
+                             f"time axis), got {values.shape}")
         finite = np.isfinite(values)
         if not finite.any():
             raise ValueError("values has no finite entry")
         if not finite.all():
             values = np.where(finite, values, values[finite].max())
-        self.game, self.grid, self.values = game, grid, values
-        self._gradient = grid.gradient(values)
+        self.horizon = None
+        if self.times is not None:
+            self.horizon = float(self.times[-1]) if horizon is None else _checks.number("horizon", horizon)
+        self.game, self.grid, self.values, self.method = game, grid, values, method
+        self._gradients = {}
+        if lookahead is None:
+            dx = min(d for d, per in zip(grid.spacing, grid.periodic) if not per)
+            lookahead = 2.0 * dx / max(game.v1, game.v2)
+        self.lookahead = _checks.number("lookahead", lookahead, positive=True)
         self.fallback = fallback if fallback is not None else (
             PurePursuit() if self.role == "pursuer" else MoveAway("evader"))
         self._lo = np.array([lo if not per else -np.inf for lo, per in zip(grid.lo, grid.periodic)])
@@ -320,16 +368,54 @@ class OptimalStrategy:
         if hasattr(self.fallback, "reset"):
             self.fallback.reset()
 
-    def controls(self, state):
-        """``(u_pursuer, u_evader)`` at game ``state``, or None outside the grid."""
+    def _slices(self, t):
+        """[(weight, slice index)] of the value at simulation time ``t``."""
+        if self.times is None:
+            return [(1.0, 0)]
+        tau = self.horizon - t
+        k = int(np.searchsorted(self.times, tau))
+        if k == 0:
+            return [(1.0, 0)]
+        if k >= len(self.times):
+            return [(1.0, len(self.times) - 1)]
+        a = (tau - self.times[k - 1]) / (self.times[k] - self.times[k - 1])
+        return [(1.0 - a, k - 1), (a, k)]
+
+    def _gradient(self, k):
+        if k not in self._gradients:
+            if len(self._gradients) > 4:
+                self._gradients.clear()
+            self._gradients[k] = self.grid.gradient(self.values[k])
+        return self._gradients[k]
+
+    def controls(self, state, t: float = 0.0):
+        """``(u_pursuer, u_evader)`` at game ``state`` and simulation time ``t``, or None
+        outside the grid.
+
+        With ``method="lookahead"`` only the strategy's own player's control is chosen;
+        the other entry is that player's worst-case reply among its samples.
+        """
         state = np.asarray(state, dtype=np.float64)
         if np.any(state < self._lo) or np.any(state > self._hi):
             return None
-        p = self.grid.interpolate_gradient(self.values, state, gradient=self._gradient)
-        return self.game.optimal_controls(state, p)
+        slices = self._slices(t)
+        if self.method == "gradient":
+            p = sum(w * self.grid.interpolate_gradient(self.values[k], state, gradient=self._gradient(k))
+                    for w, k in slices)
+            return self.game.optimal_controls(state, p)
+        up = self.game.control_samples("pursuer")
+        ue = self.game.control_samples("evader")
+        f = self.game.dynamics(state, up[:, None, :], ue[None, :, :])        # (nP, nE, ndim)
+        nxt = (state + self.lookahead * f).reshape(-1, state.size)
+        v = sum(w * self.grid.interpolate(self.values[k], nxt) for w, k in slices).reshape(len(up), len(ue))
+        if self.role == "evader":
+            j = int(np.argmax(v.min(axis=0)))
+            return up[int(np.argmin(v[:, j]))], ue[j]
+        i = int(np.argmin(v.max(axis=1)))
+        return up[i], ue[int(np.argmax(v[i]))]
 
     def __call__(self, t, pursuer_pose, evader_pose, player):
-        u = self.controls(self.game.to_game(pursuer_pose, evader_pose))
+        u = self.controls(self.game.to_game(pursuer_pose, evader_pose), t)
         if u is None:
             return self.fallback(t, pursuer_pose, evader_pose, player)
         own = u[0] if self.role == "pursuer" else u[1]

@@ -208,16 +208,26 @@ class TwoCars(Dynamics):
         return np.array([u_other]), np.array([u_owner])
 
     def dynamics(self, x, u_pursuer, u_evader) -> np.ndarray:
-        """``(xdot, ydot, psidot)`` for turn fractions ``u_pursuer``, ``u_evader`` in [-1, 1]."""
-        w1 = self.w1_max * float(np.asarray(u_pursuer).ravel()[0])
-        w2 = self.w2_max * float(np.asarray(u_evader).ravel()[0])
+        """``(xdot, ydot, psidot)`` for turn fractions ``u_pursuer``, ``u_evader`` in [-1, 1].
+
+        Broadcasts: controls may be arrays with the control on the last axis.
+        """
+        x = np.asarray(x, dtype=np.float64)
+        w1 = self.w1_max * np.asarray(u_pursuer, dtype=np.float64)[..., 0]
+        w2 = self.w2_max * np.asarray(u_evader, dtype=np.float64)[..., 0]
         if self.frame == "pursuer":
             va, vb, wa, wb = self.v1, self.v2, w1, w2
         else:
             va, vb, wa, wb = self.v2, self.v1, w2, w1
-        return np.array([-va + vb * math.cos(x[2]) + wa * x[1],
-                         vb * math.sin(x[2]) - wa * x[0],
-                         wb - wa])
+        f = (-va + vb * np.cos(x[..., 2]) + wa * x[..., 1], vb * np.sin(x[..., 2]) - wa * x[..., 0], wb - wa)
+        return np.stack(np.broadcast_arrays(*f), axis=-1)
+
+    def control_samples(self, role: str) -> np.ndarray:
+        """Sampled admissible turn fractions, shape (3, 1): {-1, 0, 1} for either player
+        (the optimum is bang-bang or straight)."""
+        if role not in ("pursuer", "evader"):
+            raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
+        return np.array([[-1.0], [0.0], [1.0]])
 
     # ------------------------------------------------------------------ world frame
     def to_game(self, pursuer_pose, evader_pose) -> np.ndarray:
