@@ -15,13 +15,14 @@ import math
 import time
 from dataclasses import dataclass, replace
 
+import numba
 import numpy as np
 from numba import njit, prange
 
 from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
-from .kernels import stage_kernel
+from .kernels import bound_kernel, stage_kernel
 from .result import Result
 
 __all__ = ["SolverSettings", "solve", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES"]
@@ -198,34 +199,93 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
 
 
 # ---------------------------------------------------------------------------- solver
-class _Stepper:
-    """Buffers and kernel calls of one solve."""
+def internal_order(grid):
+    """Axis order the kernels store the value array in: periodic axes first.
 
-    def __init__(self, grid, dynamics, settings, mode):
+    The kernel's innermost loop runs along the last internal axis.  Periodic axes are
+    usually angles, and whatever a game computes from an angle (``cos(psi)``) is then
+    constant along each line and hoisted out of that loop.
+    """
+    return tuple([k for k in range(grid.ndim) if grid.periodic[k]]
+                 + [k for k in range(grid.ndim) if not grid.periodic[k]])
+
+
+def _units(shape, threads):
+    """Blocks per (A, B) plane so that a stage has a few work units per thread."""
+    if len(shape) == 1:
+        return 1
+    n_outer = int(np.prod(shape[:-2], dtype=np.int64))
+    n_a = shape[-2]
+    want = -(-8 * threads // n_outer)
+    return int(max(1, min(want, n_a // 8)))
+
+
+class _Stepper:
+    """Buffers and kernel calls of one solve.
+
+    The value arrays it works on are flat and in the internal axis order ``order``
+    (default: the grid's own order); :meth:`to_internal` and :meth:`to_game` convert.
+    """
+
+    def __init__(self, grid, dynamics, settings, mode, order=None):
         self.grid = grid
         self.settings = settings
         self.dtype = np.dtype(settings.dtype)
+        self.order = tuple(range(grid.ndim)) if order is None else tuple(int(k) for k in order)
+        self.inverse = tuple(int(k) for k in np.argsort(self.order))
         ham, pb = dynamics.kernel_functions()
-        self.kernel = stage_kernel(ham, pb, grid.ndim)
+        self.kernel = stage_kernel(ham, pb, grid.ndim, self.order)
+        self.bound_kernel = bound_kernel(ham, pb, grid.ndim, self.order)
         self.params = dynamics.params
         self.bounds_depend_on_p = bool(dynamics.bounds_depend_on_p)
-        self.shape = np.array(grid.shape, dtype=np.int64)
-        self.lo = np.array(grid.lo, dtype=np.float64)
-        self.dx = np.array(grid.spacing, dtype=np.float64)
-        self.inv_dx = 1.0 / self.dx
-        self.periodic = np.array(grid.periodic, dtype=np.bool_)
         self.code, self.hw, _ = stencils.SCHEMES[settings.scheme]
         self.dmode = DISSIPATIONS[settings.dissipation]
         self.clamp = mode == "brt"
-        self.order = TIME_INTEGRATORS[settings.time_integrator]
-        self.nlines = grid.size // grid.shape[-1]
-        self.alpha_max = np.zeros((self.nlines, grid.ndim))
-        self.no_range = np.zeros(grid.ndim)
+        self.rk_order = TIME_INTEGRATORS[settings.time_integrator]
+        # the CFL bound is known up front when the dissipation does not depend on V
+        self.fixed_bound = self.dmode == 0 and not self.bounds_depend_on_p
+        self._set_grid(grid)
 
+    def _set_grid(self, grid):
+        o = self.order
+        self.internal_shape = tuple(grid.shape[k] for k in o)
+        self.shape = np.array(self.internal_shape, dtype=np.int64)
+        self.lo = np.array([grid.lo[k] for k in o], dtype=np.float64)
+        self.dx = np.array([grid.spacing[k] for k in o], dtype=np.float64)
+        self.inv_dx = 1.0 / self.dx
+        self.periodic = np.array([grid.periodic[k] for k in o], dtype=np.bool_)
+        self.nblk = _units(self.internal_shape, numba.get_num_threads())
+        n_outer = int(np.prod(self.internal_shape[:-2], dtype=np.int64)) if grid.ndim > 1 else 1
+        self.alpha_max = np.zeros((n_outer * self.nblk, grid.ndim))
+        self.no_range = np.zeros(grid.ndim)
+        self._bound = None
+
+    # ------------------------------------------------------------------ layout
+    def to_internal(self, values):
+        """A flat, contiguous copy of a grid-shaped array in the internal order and dtype."""
+        arr = np.asarray(values).reshape(self.grid.shape)
+        return np.array(np.transpose(arr, self.order), dtype=self.dtype, order="C", copy=True).ravel()
+
+    def to_game(self, flat, dtype=None):
+        """A grid-shaped copy (game axis order) of a flat internal-order array."""
+        arr = np.transpose(flat.reshape(self.internal_shape), self.inverse)
+        return np.ascontiguousarray(arr, dtype=dtype)
+
+    # ------------------------------------------------------------------ stages
     def _eps(self, flat):
         if self.code == 3 and self.settings.weno_epsilon == "global":
-            return stencils.weno_global_eps(flat.reshape(self.grid.shape), self.grid.spacing, self.grid.periodic)
+            spacing = tuple(float(d) for d in self.dx)
+            return stencils.weno_global_eps(flat.reshape(self.internal_shape), spacing, tuple(self.periodic))
         return np.full(self.grid.ndim, -1.0)
+
+    def cfl_bound(self):
+        """``sum_i max_x alpha_i / dx_i`` for dissipation bounds that do not depend on V."""
+        if self._bound is None:
+            n_outer = self.alpha_max.shape[0] // self.nblk
+            amax = np.zeros((n_outer, self.grid.ndim))
+            self.bound_kernel(self.shape, self.lo, self.dx, self.no_range, self.no_range, self.params, amax)
+            self._bound = float(np.dot(amax.max(axis=0), self.inv_dx))
+        return self._bound
 
     def rate(self, v, out, combine=False, y0=None, dt=0.0, a=0.0, b=0.0):
         """One stage: rate (or RK combination) of ``v`` into ``out``; returns the CFL bound
@@ -235,21 +295,30 @@ class _Stepper:
             plo, phi = stencils.derivative_ranges(v, self.shape, self.periodic, self.dx, self.code, self.hw, eps)
         else:
             plo = phi = self.no_range
+        track = not self.fixed_bound
         self.kernel(v, v if y0 is None else y0, out, self.shape, self.lo, self.dx, self.periodic, self.code,
-                    self.hw, eps, self.dmode, plo, phi, self.params, self.clamp, combine, dt, a, b,
+                    eps, self.dmode, plo, phi, self.params, self.clamp, combine, dt, a, b, self.nblk, track,
                     self.alpha_max)
+        if not track:
+            return self.cfl_bound()
         return float(np.dot(self.alpha_max.max(axis=0), self.inv_dx))
 
     def step(self, V, bufs, dt_max):
         """One TVD-RK step from ``V``; returns (new array, dt, buffers)."""
         K, Y = bufs
-        bound = self.rate(V, K)
-        dt = self.settings.cfl / bound if bound > 0 else np.inf
-        dt = min(dt, dt_max)
-        _axpy(V, K, dt)  # K = V + dt L(V)
-        if self.order == 1:
+        if self.fixed_bound:
+            bound = self.cfl_bound()
+            dt = self.settings.cfl / bound if bound > 0 else np.inf
+            dt = min(dt, dt_max)
+            self.rate(V, K, True, V, dt, 0.0, 1.0)  # K = V + dt L(V) in the same pass
+        else:
+            bound = self.rate(V, K)
+            dt = self.settings.cfl / bound if bound > 0 else np.inf
+            dt = min(dt, dt_max)
+            _axpy(V, K, dt)  # K = V + dt L(V)
+        if self.rk_order == 1:
             return K, dt, (V, Y)
-        if self.order == 2:
+        if self.rk_order == 2:
             self.rate(K, Y, True, V, dt, 0.5, 0.5)
             return Y, dt, (K, V)
         self.rate(K, Y, True, V, dt, 0.75, 0.25)
@@ -260,22 +329,20 @@ class _Stepper:
         """Compile (or load from cache) every kernel on a tiny grid of the same kind."""
         n = 2 * self.hw + 2
         tiny = Grid(self.grid.lo, self.grid.hi, (n,) * self.grid.ndim, self.grid.periodic)
-        saved = (self.shape, self.dx, self.inv_dx, self.alpha_max, self.nlines, self.grid)
-        self.shape = np.array(tiny.shape, dtype=np.int64)
-        self.dx = np.array(tiny.spacing)
-        self.inv_dx = 1.0 / self.dx
-        self.nlines = tiny.size // n
-        self.alpha_max = np.zeros((self.nlines, tiny.ndim))
+        saved = dict(self.__dict__)
+        self._set_grid(tiny)
         self.grid = tiny
         try:
             v = np.linspace(-1.0, 1.0, tiny.size).astype(self.dtype)
             bufs = (np.empty_like(v), np.empty_like(v))
+            if self.fixed_bound:
+                self.rate(v, bufs[0])  # the unfused first stage, used by tests and diagnostics
             new, dt, _ = self.step(v, bufs, 1e-3)
             hit = np.full(v.size, np.inf)
             _post_step(new, v, v, True, hit, True, 0.0, 1e-3)
             _post_step(new, v, v, False, hit, False, 0.0, 1e-3)
         finally:
-            self.shape, self.dx, self.inv_dx, self.alpha_max, self.nlines, self.grid = saved
+            self.__dict__.update(saved)
 
 
 def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacle=None, times=None,
@@ -325,14 +392,14 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     grid.check_memory(settings.dtype)
 
     t_compile = time.perf_counter()
-    stepper = _Stepper(grid, dynamics, settings, mode)
+    stepper = _Stepper(grid, dynamics, settings, mode, order=internal_order(grid))
     stepper.warm_up()
     compile_time = time.perf_counter() - t_compile
 
     dtype = stepper.dtype
-    V = np.ascontiguousarray(target, dtype=dtype).ravel().copy()
+    V = stepper.to_internal(target)
     bufs = (np.empty_like(V), np.empty_like(V))
-    obst = np.ascontiguousarray(obstacle, dtype=dtype).ravel() if obstacle is not None else V[:1]
+    obst = stepper.to_internal(obstacle) if obstacle is not None else V[:1]
     if obstacle is not None:
         np.maximum(V, -obst, out=V)
     hit = None
@@ -340,7 +407,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         hit = np.full(V.size, np.inf)
         hit[V <= 0] = 0.0
     hit_arg = hit if hit is not None else np.empty(1)
-    kept = [V.reshape(grid.shape).copy()] if keep == "all" else []
+    kept = [stepper.to_game(V)] if keep == "all" else []
     kept_times = [0.0] if keep == "all" else []
 
     t0 = time.perf_counter()
@@ -368,7 +435,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
                 converged = True
                 break
         if keep == "all":
-            kept.append(V.reshape(grid.shape).copy())
+            kept.append(stepper.to_game(V))
             kept_times.append(tau)
         if converged:
             break
@@ -398,12 +465,12 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     }
     if metadata:
         meta.update(metadata)
-    value = V.reshape(grid.shape).copy()
+    value = stepper.to_game(V)
     return Result(
         grid=grid, value=value,
         times=np.array(kept_times if keep == "all" else [tau]),
         values=np.stack(kept) if keep == "all" else None,
-        hit_time=hit.reshape(grid.shape) if hit is not None else None,
+        hit_time=stepper.to_game(hit) if hit is not None else None,
         metadata=meta,
     )
 

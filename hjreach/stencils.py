@@ -27,7 +27,9 @@ The functions here are numba kernels used by the generated solver kernel and by
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 __all__ = ["SCHEMES", "HALF_WIDTH", "scheme_code", "derivatives", "weno_global_eps"]
 
@@ -161,6 +163,286 @@ def one_sided(g, inv_dx, dx, scheme, eps_global):
     else:  # starts at node 3
         right = d3 - q4 * dx + 2.0 * dx2 * (c3 if abs(c3) < abs(c4) else c4)
     return left, right
+
+
+# ---------------------------------------------------------------------------- line kernels
+# The fused stage kernel (hjreach.kernels) works one grid line at a time: a line runs along
+# the last (contiguous) axis, so every loop below is a plain loop over contiguous memory
+# that the compiler vectorises.  The WENO5 formulas are the same as ``_weno_side`` with the
+# divisions rearranged (see ``weno_interface``); ``_weno_side`` stays the reference.
+# The per-node helpers are inlined at numba's level (``inline="always"``): LLVM would not
+# inline them before it vectorises the loops that call them.
+
+_C13 = 13.0 / 12.0
+_THIRD = 1.0 / 3.0
+_SIXTH = 1.0 / 6.0
+_FIVE6 = 5.0 / 6.0
+_SEVEN6 = 7.0 / 6.0
+_ELEVEN6 = 11.0 / 6.0
+
+
+@intrinsic
+def _float_bits(typingctx, x):
+    """The IEEE-754 bits of a float64 as an int64 (a vectorisable bit cast)."""
+    if not isinstance(x, types.Float) or x.bitwidth != 64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _bits_float(typingctx, n):
+    """The float64 whose IEEE-754 bits are the int64 ``n``."""
+    if not isinstance(n, types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pow2_scale(x):
+    """The power of two ``s`` with ``s x`` in [1, 2), for a positive normal ``x``."""
+    return _bits_float((2046 - (_float_bits(x) >> 52)) << 52)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _weno_eps(a, b, c, d, e, eps_global):
+    if eps_global >= 0.0:
+        return eps_global
+    return 1e-6 * max(a * a, b * b, c * c, d * d, e * e) + 1e-99
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _weno_sums(a, b, c, d, e, eps):
+    """The three shifted smoothness indicators ``(beta_k + eps)^2`` of the sub-stencils of
+    (a..e), all multiplied by the same power of two ``s^2`` with ``s eps`` in [1, 2).
+
+    The common factor cancels in the weights; it keeps their products in range: with the
+    smoothness indicators at most about ``3.3e7 eps``, each scaled value lies in
+    ``[1, 5e15]``, so products of two or three of them neither underflow nor overflow, even
+    for flat data where ``eps`` is 1e-99.  Multiplying by a power of two is exact.
+    """
+    s = _pow2_scale(eps)
+    t = a - 2.0 * b + c
+    u = a - 4.0 * b + 3.0 * c
+    qa = (_C13 * t * t + 0.25 * u * u + eps) * s
+    t = b - 2.0 * c + d
+    u = b - d
+    qb = (_C13 * t * t + 0.25 * u * u + eps) * s
+    t = c - 2.0 * d + e
+    u = 3.0 * c - 4.0 * d + e
+    qc = (_C13 * t * t + 0.25 * u * u + eps) * s
+    return qa * qa, qb * qb, qc * qc
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def weno_interface(a, b, c, d, e, eps_global):
+    """WENO5 on both sides of one cell interface, from the five first differences around it.
+
+    ``a..e`` are the differences ``D_{m-2} .. D_{m+2}`` (``D_j = (phi_{j+1} - phi_j) / dx``)
+    around the interface between nodes ``m`` and ``m + 1``.  The left derivative at node
+    ``m + 1`` and the right derivative at node ``m`` use the same five differences, the same
+    epsilon and the same three smoothness indicators (in opposite roles), so they are
+    computed together.
+
+    The Jiang-Peng weights ``w_k = (c_k / q_k) / sum_j (c_j / q_j)`` are evaluated as
+    ``c_k prod_{j != k} q_j / sum_j (...)`` and the two sides share one division: the same
+    numbers as ``_weno_side`` up to round-off, with one division instead of eight.
+
+    Returns
+    -------
+    (right derivative at node m, left derivative at node m + 1)
+    """
+    eps = _weno_eps(a, b, c, d, e, eps_global)
+    qa, qb, qc = _weno_sums(a, b, c, d, e, eps)
+    pbc = qb * qc
+    pac = qa * qc
+    pab = qa * qb
+    l1 = _THIRD * a - _SEVEN6 * b + _ELEVEN6 * c
+    l2 = _FIVE6 * c - _SIXTH * b + _THIRD * d
+    l3 = _THIRD * c + _FIVE6 * d - _SIXTH * e
+    r1 = _THIRD * e - _SEVEN6 * d + _ELEVEN6 * c
+    r2 = _FIVE6 * c - _SIXTH * d + _THIRD * b
+    r3 = _THIRD * c + _FIVE6 * b - _SIXTH * a
+    w1 = 0.1 * pbc
+    w2 = 0.6 * pac
+    w3 = 0.3 * pab
+    u1 = 0.1 * pab
+    u3 = 0.3 * pbc
+    nl = w1 * l1 + w2 * l2 + w3 * l3
+    dl = w1 + w2 + w3
+    nr = u1 * r1 + w2 * r2 + u3 * r3
+    dr = u1 + w2 + u3
+    inv = 1.0 / (dl * dr)
+    return nr * (dl * inv), nl * (dr * inv)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def weno_pair(d0, d1, d2, d3, d4, d5, eps_global):
+    """Left and right WENO5 derivatives at one node from its six first differences
+    (``weno_interface`` arithmetic, one division for both sides).  Returns (left, right)."""
+    e1 = _weno_eps(d0, d1, d2, d3, d4, eps_global)
+    qa, qb, qc = _weno_sums(d0, d1, d2, d3, d4, e1)
+    w1 = 0.1 * (qb * qc)
+    w2 = 0.6 * (qa * qc)
+    w3 = 0.3 * (qa * qb)
+    nl = (w1 * (_THIRD * d0 - _SEVEN6 * d1 + _ELEVEN6 * d2) + w2 * (_FIVE6 * d2 - _SIXTH * d1 + _THIRD * d3)
+          + w3 * (_THIRD * d2 + _FIVE6 * d3 - _SIXTH * d4))
+    dl = w1 + w2 + w3
+    e2 = _weno_eps(d1, d2, d3, d4, d5, eps_global)
+    qa, qb, qc = _weno_sums(d1, d2, d3, d4, d5, e2)
+    u1 = 0.1 * (qa * qb)
+    u2 = 0.6 * (qa * qc)
+    u3 = 0.3 * (qb * qc)
+    nr = (u1 * (_THIRD * d5 - _SEVEN6 * d4 + _ELEVEN6 * d3) + u2 * (_FIVE6 * d3 - _SIXTH * d4 + _THIRD * d2)
+          + u3 * (_THIRD * d3 + _FIVE6 * d2 - _SIXTH * d1))
+    dr = u1 + u2 + u3
+    inv = 1.0 / (dl * dr)
+    return nl * (dr * inv), nr * (dl * inv)
+
+
+@njit(cache=True, error_model="numpy")
+def pad_line(v, base, n, periodic, w):
+    """Copy the line ``v[base:base+n]`` into ``w[3:n+3]`` with three ghost values each side
+    (periodic wrap, or the extrapolation of ``_ghost``)."""
+    for i in range(n):
+        w[3 + i] = v[base + i]
+    if periodic:
+        for j in range(3):
+            w[j] = v[base + n - 3 + j]
+            w[n + 3 + j] = v[base + j]
+    else:
+        v0 = w[3]
+        s = abs(v0 - w[4])
+        for m in range(1, 4):
+            w[3 - m] = v0 + m * np.sign(v0) * s
+        v0 = w[n + 2]
+        s = abs(v0 - w[n + 1])
+        for m in range(1, 4):
+            w[n + 2 + m] = v0 + m * np.sign(v0) * s
+
+
+@njit(cache=True, error_model="numpy")
+def line_weno(w, n, inv_dx, eps_global, dd, left, right):
+    """WENO5 along a padded line ``w`` (see ``pad_line``): ``left[i]`` is the left derivative
+    at node ``i``, ``right[i + 1]`` the right one (both arrays hold ``n + 1`` values)."""
+    for j in range(n + 5):
+        dd[j] = (w[j + 1] - w[j]) * inv_dx
+    for j in range(n + 1):
+        r, l = weno_interface(dd[j], dd[j + 1], dd[j + 2], dd[j + 3], dd[j + 4], eps_global)
+        right[j] = r
+        left[j] = l
+
+
+@njit(cache=True, error_model="numpy")
+def line_generic(w, n, inv_dx, dx, scheme, eps_global, left, right):
+    """Any scheme along a padded line; same output layout as ``line_weno``."""
+    for i in range(n):
+        g = (w[i], w[i + 1], w[i + 2], w[i + 3], w[i + 4], w[i + 5], w[i + 6])
+        l, r = one_sided(g, inv_dx, dx, scheme, eps_global)
+        left[i] = l
+        right[i + 1] = r
+
+
+@njit(cache=True, error_model="numpy")
+def fill_row(v, base0, stride, j, n, periodic, m, buf, boff):
+    """Write the line with index ``j`` along an axis (``j`` may lie outside ``0..n-1``: wrapped
+    or extrapolated as in ``_ghost``) into ``buf[boff:boff+m]``; ``base0`` is the flat
+    offset of the line with index 0 and ``stride`` the axis' stride."""
+    if periodic:
+        src = base0 + ((j % n + n) % n) * stride
+        for i in range(m):
+            buf[boff + i] = v[src + i]
+    elif j < 0:
+        e = base0
+        for i in range(m):
+            v0 = v[e + i]
+            buf[boff + i] = v0 + (-j) * np.sign(v0) * abs(v0 - v[e + stride + i])
+    elif j > n - 1:
+        e = base0 + (n - 1) * stride
+        for i in range(m):
+            v0 = v[e + i]
+            buf[boff + i] = v0 + (j - n + 1) * np.sign(v0) * abs(v0 - v[e - stride + i])
+    else:
+        src = base0 + j * stride
+        for i in range(m):
+            buf[boff + i] = v[src + i]
+
+
+@njit(cache=True, error_model="numpy")
+def _rows_pair(src, o0, o1, o2, o3, o4, o5, o6, m, inv_dx, dx, scheme, eps_global, left, lo, right, ro):
+    if scheme == 3:
+        for i in range(m):
+            g0 = src[o0 + i]
+            g1 = src[o1 + i]
+            g2 = src[o2 + i]
+            g3 = src[o3 + i]
+            g4 = src[o4 + i]
+            g5 = src[o5 + i]
+            g6 = src[o6 + i]
+            l, r = weno_pair((g1 - g0) * inv_dx, (g2 - g1) * inv_dx, (g3 - g2) * inv_dx,
+                             (g4 - g3) * inv_dx, (g5 - g4) * inv_dx, (g6 - g5) * inv_dx, eps_global)
+            left[lo + i] = l
+            right[ro + i] = r
+        return
+    for i in range(m):
+        g = (src[o0 + i], src[o1 + i], src[o2 + i], src[o3 + i], src[o4 + i], src[o5 + i], src[o6 + i])
+        l, r = one_sided(g, inv_dx, dx, scheme, eps_global)
+        left[lo + i] = l
+        right[ro + i] = r
+
+
+@njit(cache=True, error_model="numpy")
+def rows_derivs(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, dx, scheme, eps_global, left, lo, right, ro):
+    """Left and right derivatives along an axis of stride ``stride`` for the ``m`` nodes of
+    one line (axis index ``i``; ``base0`` = flat offset of the line with index 0), written
+    to ``left[lo:lo+m]`` and ``right[ro:ro+m]``.  Lines beyond a non-periodic edge are built in
+    ``gbuf`` (7 m values)."""
+    if periodic:
+        _rows_pair(v, base0 + ((i - 3) % n) * stride, base0 + ((i - 2) % n) * stride,
+                   base0 + ((i - 1) % n) * stride, base0 + i * stride, base0 + ((i + 1) % n) * stride,
+                   base0 + ((i + 2) % n) * stride, base0 + ((i + 3) % n) * stride,
+                   m, inv_dx, dx, scheme, eps_global, left, lo, right, ro)
+    elif 3 <= i <= n - 4:
+        c = base0 + i * stride
+        _rows_pair(v, c - 3 * stride, c - 2 * stride, c - stride, c, c + stride, c + 2 * stride, c + 3 * stride,
+                   m, inv_dx, dx, scheme, eps_global, left, lo, right, ro)
+    else:
+        for j in range(7):
+            fill_row(v, base0, stride, i + j - 3, n, periodic, m, gbuf, j * m)
+        _rows_pair(gbuf, 0, m, 2 * m, 3 * m, 4 * m, 5 * m, 6 * m, m, inv_dx, dx, scheme, eps_global, left, lo, right, ro)
+
+
+@njit(cache=True, error_model="numpy")
+def diff_row(v, gbuf, base0, stride, j, n, periodic, m, inv_dx, out, o):
+    """``out[o + i] = (line(j + 1) - line(j)) / dx`` along an axis (lines as in ``fill_row``)."""
+    if periodic or (0 <= j and j + 1 <= n - 1):
+        a = base0 + ((j % n + n) % n) * stride
+        b = base0 + (((j + 1) % n + n) % n) * stride
+        for i in range(m):
+            out[o + i] = (v[b + i] - v[a + i]) * inv_dx
+    else:
+        fill_row(v, base0, stride, j, n, periodic, m, gbuf, 0)
+        fill_row(v, base0, stride, j + 1, n, periodic, m, gbuf, m)
+        for i in range(m):
+            out[o + i] = (gbuf[m + i] - gbuf[i]) * inv_dx
+
+
+@njit(cache=True, error_model="numpy")
+def rows_interface(D, o0, o1, o2, o3, o4, m, eps_global, right, ro, left, lo):
+    """WENO5 at the interfaces between two neighbouring lines, from the five difference
+    lines ``D[o0:o0+m] .. D[o4:o4+m]`` around them: the right derivatives of the lower
+    line go to ``right[ro:ro+m]``, the left derivatives of the upper line to ``left[lo:lo+m]``."""
+    for i in range(m):
+        r, l = weno_interface(D[o0 + i], D[o1 + i], D[o2 + i], D[o3 + i], D[o4 + i], eps_global)
+        right[ro + i] = r
+        left[lo + i] = l
 
 
 @njit(cache=True, parallel=True)
