@@ -211,13 +211,24 @@ def internal_order(grid):
 
 
 def _units(shape, threads):
-    """Blocks per (A, B) plane so that a stage has a few work units per thread."""
-    if len(shape) == 1:
-        return 1
-    n_outer = int(np.prod(shape[:-2], dtype=np.int64))
-    n_a = shape[-2]
-    want = -(-8 * threads // n_outer)
-    return int(max(1, min(want, n_a // 8)))
+    """Work units of a stage: ``(kblk, nblk)`` blocks along the sweep axis (the last axis
+    above the (A, B) plane of :mod:`hjreach.kernels`) and along A.
+
+    A block restarts the WENO5 interface sharing along its axis (a few extra lines), so
+    blocks are kept at least 12 lines long; about four units per thread balance the load.
+    """
+    ndim = len(shape)
+    if ndim == 1:
+        return 1, 1
+    want = 4 * threads
+    n_outer = int(np.prod(shape[:-3], dtype=np.int64)) if ndim >= 3 else 1
+    if n_outer >= want:
+        return 1, 1
+    nblk = max(1, min(-(-want // n_outer), shape[-2] // 12))
+    kblk = 1
+    if ndim >= 3 and n_outer * nblk < want:
+        kblk = max(1, min(-(-want // (n_outer * nblk)), shape[-3] // 12))
+    return int(kblk), int(nblk)
 
 
 class _Stepper:
@@ -233,9 +244,6 @@ class _Stepper:
         self.dtype = np.dtype(settings.dtype)
         self.order = tuple(range(grid.ndim)) if order is None else tuple(int(k) for k in order)
         self.inverse = tuple(int(k) for k in np.argsort(self.order))
-        ham, pb = dynamics.kernel_functions()
-        self.kernel = stage_kernel(ham, pb, grid.ndim, self.order)
-        self.bound_kernel = bound_kernel(ham, pb, grid.ndim, self.order)
         self.params = dynamics.params
         self.bounds_depend_on_p = bool(dynamics.bounds_depend_on_p)
         self.code, self.hw, _ = stencils.SCHEMES[settings.scheme]
@@ -244,6 +252,10 @@ class _Stepper:
         self.rk_order = TIME_INTEGRATORS[settings.time_integrator]
         # the CFL bound is known up front when the dissipation does not depend on V
         self.fixed_bound = self.dmode == 0 and not self.bounds_depend_on_p
+        ham, pb = dynamics.kernel_functions()
+        self.kernel = stage_kernel(ham, pb, grid.ndim, self.order, weno=self.code == 3, dmode=self.dmode,
+                                   track=not self.fixed_bound)
+        self.bound_kernel = bound_kernel(ham, pb, grid.ndim, self.order) if self.fixed_bound else None
         self._set_grid(grid)
 
     def _set_grid(self, grid):
@@ -254,9 +266,9 @@ class _Stepper:
         self.dx = np.array([grid.spacing[k] for k in o], dtype=np.float64)
         self.inv_dx = 1.0 / self.dx
         self.periodic = np.array([grid.periodic[k] for k in o], dtype=np.bool_)
-        self.nblk = _units(self.internal_shape, numba.get_num_threads())
-        n_outer = int(np.prod(self.internal_shape[:-2], dtype=np.int64)) if grid.ndim > 1 else 1
-        self.alpha_max = np.zeros((n_outer * self.nblk, grid.ndim))
+        self.kblk, self.nblk = _units(self.internal_shape, numba.get_num_threads())
+        self.n_outer = int(np.prod(self.internal_shape[:-3], dtype=np.int64)) if grid.ndim > 3 else 1
+        self.alpha_max = np.zeros((self.n_outer * self.kblk * self.nblk, grid.ndim))
         self.no_range = np.zeros(grid.ndim)
         self._bound = None
 
@@ -281,8 +293,7 @@ class _Stepper:
     def cfl_bound(self):
         """``sum_i max_x alpha_i / dx_i`` for dissipation bounds that do not depend on V."""
         if self._bound is None:
-            n_outer = self.alpha_max.shape[0] // self.nblk
-            amax = np.zeros((n_outer, self.grid.ndim))
+            amax = np.zeros((self.n_outer, self.grid.ndim))
             self.bound_kernel(self.shape, self.lo, self.dx, self.no_range, self.no_range, self.params, amax)
             self._bound = float(np.dot(amax.max(axis=0), self.inv_dx))
         return self._bound
@@ -295,11 +306,10 @@ class _Stepper:
             plo, phi = stencils.derivative_ranges(v, self.shape, self.periodic, self.dx, self.code, self.hw, eps)
         else:
             plo = phi = self.no_range
-        track = not self.fixed_bound
         self.kernel(v, v if y0 is None else y0, out, self.shape, self.lo, self.dx, self.periodic, self.code,
-                    eps, self.dmode, plo, phi, self.params, self.clamp, combine, dt, a, b, self.nblk, track,
+                    eps, plo, phi, self.params, self.clamp, combine, dt, a, b, self.kblk, self.nblk,
                     self.alpha_max)
-        if not track:
+        if self.fixed_bound:
             return self.cfl_bound()
         return float(np.dot(self.alpha_max.max(axis=0), self.inv_dx))
 

@@ -376,47 +376,51 @@ def fill_row(v, base0, stride, j, n, periodic, m, buf, boff):
 
 
 @njit(cache=True, error_model="numpy")
-def _rows_pair(src, o0, o1, o2, o3, o4, o5, o6, m, inv_dx, dx, scheme, eps_global, left, lo, right, ro):
-    if scheme == 3:
-        for i in range(m):
-            g0 = src[o0 + i]
-            g1 = src[o1 + i]
-            g2 = src[o2 + i]
-            g3 = src[o3 + i]
-            g4 = src[o4 + i]
-            g5 = src[o5 + i]
-            g6 = src[o6 + i]
-            l, r = weno_pair((g1 - g0) * inv_dx, (g2 - g1) * inv_dx, (g3 - g2) * inv_dx,
-                             (g4 - g3) * inv_dx, (g5 - g4) * inv_dx, (g6 - g5) * inv_dx, eps_global)
-            left[lo + i] = l
-            right[ro + i] = r
-        return
-    for i in range(m):
-        g = (src[o0 + i], src[o1 + i], src[o2 + i], src[o3 + i], src[o4 + i], src[o5 + i], src[o6 + i])
-        l, r = one_sided(g, inv_dx, dx, scheme, eps_global)
-        left[lo + i] = l
-        right[ro + i] = r
+def _stencil_lines(v, gbuf, base0, stride, i, n, periodic, m):
+    """Source array and offsets of the seven lines ``i - 3 .. i + 3`` along an axis: ``v``
+    itself, or ``gbuf`` holding them rebuilt with ghost values next to a non-periodic edge."""
+    if periodic:
+        return (v, base0 + ((i - 3) % n) * stride, base0 + ((i - 2) % n) * stride,
+                base0 + ((i - 1) % n) * stride, base0 + i * stride, base0 + ((i + 1) % n) * stride,
+                base0 + ((i + 2) % n) * stride, base0 + ((i + 3) % n) * stride)
+    if 3 <= i <= n - 4:
+        c = base0 + i * stride
+        return (v, c - 3 * stride, c - 2 * stride, c - stride, c, c + stride, c + 2 * stride, c + 3 * stride)
+    for j in range(7):
+        fill_row(v, base0, stride, i + j - 3, n, periodic, m, gbuf, j * m)
+    return (gbuf, 0, m, 2 * m, 3 * m, 4 * m, 5 * m, 6 * m)
 
 
 @njit(cache=True, error_model="numpy")
-def rows_derivs(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, dx, scheme, eps_global, left, lo, right, ro):
-    """Left and right derivatives along an axis of stride ``stride`` for the ``m`` nodes of
-    one line (axis index ``i``; ``base0`` = flat offset of the line with index 0), written
-    to ``left[lo:lo+m]`` and ``right[ro:ro+m]``.  Lines beyond a non-periodic edge are built in
-    ``gbuf`` (7 m values)."""
-    if periodic:
-        _rows_pair(v, base0 + ((i - 3) % n) * stride, base0 + ((i - 2) % n) * stride,
-                   base0 + ((i - 1) % n) * stride, base0 + i * stride, base0 + ((i + 1) % n) * stride,
-                   base0 + ((i + 2) % n) * stride, base0 + ((i + 3) % n) * stride,
-                   m, inv_dx, dx, scheme, eps_global, left, lo, right, ro)
-    elif 3 <= i <= n - 4:
-        c = base0 + i * stride
-        _rows_pair(v, c - 3 * stride, c - 2 * stride, c - stride, c, c + stride, c + 2 * stride, c + 3 * stride,
-                   m, inv_dx, dx, scheme, eps_global, left, lo, right, ro)
-    else:
-        for j in range(7):
-            fill_row(v, base0, stride, i + j - 3, n, periodic, m, gbuf, j * m)
-        _rows_pair(gbuf, 0, m, 2 * m, 3 * m, 4 * m, 5 * m, 6 * m, m, inv_dx, dx, scheme, eps_global, left, lo, right, ro)
+def rows_weno(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, eps_global, left, lo, right, ro):
+    """WENO5 left and right derivatives along an axis of stride ``stride`` for the ``m``
+    nodes of one line (axis index ``i``; ``base0`` = flat offset of the line with index 0),
+    written to ``left[lo:lo+m]`` and ``right[ro:ro+m]``.  Lines beyond a non-periodic edge
+    are built in ``gbuf`` (7 m values)."""
+    src, o0, o1, o2, o3, o4, o5, o6 = _stencil_lines(v, gbuf, base0, stride, i, n, periodic, m)
+    for k in range(m):
+        g0 = src[o0 + k]
+        g1 = src[o1 + k]
+        g2 = src[o2 + k]
+        g3 = src[o3 + k]
+        g4 = src[o4 + k]
+        g5 = src[o5 + k]
+        g6 = src[o6 + k]
+        l, r = weno_pair((g1 - g0) * inv_dx, (g2 - g1) * inv_dx, (g3 - g2) * inv_dx,
+                         (g4 - g3) * inv_dx, (g5 - g4) * inv_dx, (g6 - g5) * inv_dx, eps_global)
+        left[lo + k] = l
+        right[ro + k] = r
+
+
+@njit(cache=True, error_model="numpy")
+def rows_generic(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, dx, scheme, eps_global, left, lo, right, ro):
+    """``rows_weno`` for any scheme (node by node with ``one_sided``)."""
+    src, o0, o1, o2, o3, o4, o5, o6 = _stencil_lines(v, gbuf, base0, stride, i, n, periodic, m)
+    for k in range(m):
+        g = (src[o0 + k], src[o1 + k], src[o2 + k], src[o3 + k], src[o4 + k], src[o5 + k], src[o6 + k])
+        l, r = one_sided(g, inv_dx, dx, scheme, eps_global)
+        left[lo + k] = l
+        right[ro + k] = r
 
 
 @njit(cache=True, error_model="numpy")
