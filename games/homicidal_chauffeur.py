@@ -32,6 +32,13 @@ Criterion (6.2): the whole plane is the capture region iff
 ``l / R > sqrt(1 - g^2) + g asin(g) - 1`` with ``g = v2 / v1``.  Its slip form (6.7) puts the
 equivalent pursuer's radius (6.6), ``R = M (v1^2 + eta^2) cos(theta) / max F3`` with
 ``tan(theta) = eta / v1``, into (6.2).
+
+:func:`isaacs_capture_region` integrates the barrier of the limited case; where (6.2) fails
+it closes on the pursuer's axis and encloses the capture region, where (6.2) holds it ends
+first, so the closed form and the integration check each other.
+
+Notes on the seed: the caption of Fig. 6.15 refers to "(22)" for the criterion, which is
+(6.2) (with the slip form (6.7)); and (6.1) counts ``phi`` clockwise (see above).
 """
 from __future__ import annotations
 

@@ -14,30 +14,36 @@ Presets and the choices behind them
     Exactly ToolboxLS's ``air3D`` example: evader frame, speeds 5 and 5 m/s, turn bounds 1
     and 1 rad/s, capture radius 5 m, domain ``[-6, 20] x [-10, 10] x [0, 2 pi)``, grid
     51 x 40 x 50, tube to horizon 2.8 s.  (ToolboxLS runs it at its "medium" accuracy; the
-    preset uses WENO5 + TVD-RK3.)  Its set reaches the ``x = 20`` edge of that domain (a
-    head-on pursuer closes at 10 m/s); the clipping is reported as for any other run.
+    preset uses WENO5 + TVD-RK3.)  The set lies inside that domain, and with equal speeds it
+    has practically stopped growing by 2.1 s.
 ``two-cars-fig6.3``
-    The same numbers in the pursuer's frame (the seed's Fig. 6.3).
+    The same game in the pursuer's frame (the seed's Fig. 6.3).  In this frame the set
+    reaches ``|y| = 11.2`` m, past ToolboxLS's ``|y| <= 10``, so the domain is widened to
+    ``[-6, 20] x [-14, 14]`` with the same spacing (51 x 56 x 50).
 ``two-cars-fig6.16``
     Fig. 6.16: ``v1 = v2 = 2`` m/s, ``R1 = 1.3`` m, ``R2 = 2`` m, ``l = 0.48`` m, pursuer's frame.
-    The seed gives no horizon.  With equal speeds the tube converges: an evader that is not
-    caught soon can turn away and never be caught.  The horizon of 4 s is long enough for
-    the tube's volume to change by less than 0.5 % per further second, and the domain
-    ``[-4, 7] x [-5, 5]`` keeps the converged set clear of every edge.
+    The seed gives no horizon.  With equal speeds the tube converges (an evader not caught
+    early turns away for good); it stops growing by about 4 s, so the horizon is 5 s, the
+    converged set.  It spans about ``-0.5 <= x <= 4.3``, ``|y| <= 2`` m; the domain
+    ``[-3, 7] x [-4, 4]`` leaves at least 2 m on every side.
 ``two-cars-fig6.17``
-    Fig. 6.17: ``v1 = 3``, ``v2 = 2`` m/s, ``R1 = 8.8`` m, ``R2 = 2`` m, ``l = 0.48`` m.  The
-    faster but clumsy pursuer keeps gaining on evaders ahead of it, so this tube does not
-    converge; the preset stops at 2 s (the time the pursuer needs for a 40 degree turn,
-    0.68 rad/s x 2 s ... see DESIGN of the preset below) on a domain that holds the set.
+    Fig. 6.17: ``v1 = 3``, ``v2 = 2`` m/s, ``R1 = 8.8`` m, ``R2 = 2`` m, ``l = 0.48`` m.  Although
+    the pursuer is faster, the evader out-turns it every time it comes close, and this tube
+    converges too (by about 3 s); horizon 4 s, the same domain as Fig. 6.16, which again
+    holds the set (about ``-0.3 <= x <= 3.7``, ``|y| <= 2`` m) with a 2 m margin.
 ``hc-whole-plane``
     Section 6.1.1: ``v1 = 2``, ``v2 = 0.5`` m/s, ``R = 2`` m, ``l = 0.5`` m.  Criterion (6.2)
-    holds, so the tube grows until it fills any bounded domain; the touch report is then
-    expected.  Domain and horizon hold the seed's Fig. 6.2 start (evader 1 m behind the
-    pursuer) with its capture time.
+    holds, so the tube grows until it fills any bounded domain and the touch report is then
+    expected.  The domain must leave room for the pursuer's swerve: on ``[-5, 5]^2`` the tube
+    stalls at a third of the domain, and the time to capture from the seed's Fig. 6.2 start
+    (evader 1 m behind the pursuer, about 9.3 s) only stops changing at ``[-10, 10]^2``.  The
+    horizon of 12 s covers that start and fills the domain.
 ``hc-limited``
     Fig. 6.15: ``v1 = 2``, ``v2 = 1.5`` m/s, ``R = 1.3`` m, ``l = 0.24`` m.  (6.2) fails and the
-    capture region is bounded by Isaacs' barrier, only a little larger than the capture
-    circle; the fine grid on ``[-1, 1]^2`` resolves it and the horizon lets it converge.
+    capture region is bounded by Isaacs' barrier (:func:`~games.homicidal_chauffeur.isaacs_capture_region`):
+    only a little larger than the capture circle, reaching 0.38 m ahead of the pursuer.  The
+    domain ``[-0.8, 0.8]^2`` at 0.01 m spacing resolves it, and it has converged by 1 s;
+    horizon 1.5 s.
 """
 from __future__ import annotations
 

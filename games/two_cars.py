@@ -34,6 +34,17 @@ where ``c = -w1_max`` for the pursuer and ``c = +w2_max`` for the evader.  One k
 both frames; its parameter vector is ``params = [v_a, v_b, c_a, c_b, l]``.  Optimal turn
 fractions: the owner's ``sign(c_a) sign(sigma)``, the other's ``sign(c_b) sign(p_psi)``.
 The target is the capture cylinder ``sqrt(x^2 + y^2) - l`` (all ``psi``).
+
+Notes on the seed
+-----------------
+* (6.4) writes ``H = max_w1 min_w2 p . f`` with ``w1`` the pursuer's, i.e. the pursuer
+  maximising, next to the tube ``D_t V + min[0, H] = 0`` whose set is ``V <= 0``.  With the
+  target negative inside, the capturing player must minimise (as in Mitchell, Bayen and
+  Tomlin 2005, where it is the minimising disturbance); this module does that.
+* The text of Fig. 6.3 calls ``x, y`` the evader's position relative to the pursuer, but the
+  ToolboxLS example it reproduces (air3D) uses the pursuer relative to the evader; both
+  frames are provided and map onto each other (:func:`swap_frame`).
+* Section 6.1.2: the evader "tries to move away from the evader" means from the pursuer.
 """
 from __future__ import annotations
 
