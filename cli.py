@@ -88,6 +88,15 @@ def nonnegative(name: str):
     return convert
 
 
+def band(name: str):
+    """An argparse type: a number > 0, or ``inf``."""
+    def convert(text):
+        if text.strip().lower() in ("inf", "infinity"):
+            return math.inf
+        return positive(name)(text)
+    return convert
+
+
 def count(name: str, minimum: int = 1):
     """An argparse type: an integer >= ``minimum``."""
     def convert(text):
@@ -199,12 +208,12 @@ def _progress_bar(quiet: bool):
     from tqdm import tqdm
 
     bar = tqdm(total=1.0, unit="s", desc="time-to-go", file=sys.stderr,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| tau {postfix} [{elapsed}<{remaining}]")
+               bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed} elapsed, ETA {remaining}]")
 
     def progress(tau, horizon, steps):
         bar.total = horizon
         bar.n = tau
-        bar.set_postfix_str(f"{tau:.3f}/{horizon:g} s, {steps} steps", refresh=False)
+        bar.set_description_str(f"time-to-go {tau:.3f}/{horizon:g} s, {steps} steps", refresh=False)
         bar.refresh()
 
     return progress, bar.close
@@ -495,7 +504,7 @@ def _add_run(subparsers):
                    help=f"pursuer models, comma separated (default {','.join(d['pursuers'])})")
     v.add_argument("--samples", type=count("--samples"), help=f"states per side (default {d['samples']})")
     v.add_argument("--margin", type=nonnegative("--margin"), help=f"|V| margin (default {d['margin']:g})")
-    v.add_argument("--band", type=positive("--band"), help=f"sampling band above the margin (default {d['band']:g})")
+    v.add_argument("--band", type=band("--band"), help=f"sampling band above the margin, or inf (default {d['band']:g})")
     v.add_argument("--seed", type=count("--seed", 0), help="random seed (default 0)")
     p.add_argument("--mesh", metavar="NAME", help=f"mesh file name in DIR: .stl, .ply, .obj or .glb "
                    f"(default {d['mesh']})")
@@ -681,7 +690,7 @@ def _add_validate(subparsers):
                    help="friction of the slipping robot (default: from the result)")
     p.add_argument("--samples", type=count("--samples"), default=100, help="states per side (default 100)")
     p.add_argument("--margin", type=nonnegative("--margin"), default=0.1, help="|V| margin (default 0.1)")
-    p.add_argument("--band", type=positive("--band"), default=1.0,
+    p.add_argument("--band", type=band("--band"), default=1.0,
                    help="samples have margin < |V| <= margin + band (default 1; 'inf' for anywhere)")
     p.add_argument("--seed", type=count("--seed", 0), default=0, help="random seed (default 0)")
     p.add_argument("--dt", type=positive("--dt"), default=0.01, help="simulation step, s (default 0.01)")

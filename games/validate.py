@@ -662,8 +662,13 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
         notes.append("the result is a reach set (BRS), not a tube: inside means capture at time-to-go T "
                      "exactly; the check uses capture by T")
     for side in ("inside", "outside"):
-        if side_reports[side]["samples"] < samples:
-            notes.append(f"only {side_reports[side]['samples']} {side} states found in the sampling band")
+        found = side_reports[side]["samples"]
+        if found < samples:
+            hint = ""
+            if side == "inside":
+                hint = (" (inside the set but outside the capture circle, V < -margin: where the set is "
+                        "thinner than the margin, give a smaller margin)")
+            notes.append(f"only {found} {side} states found in the sampling band{hint}")
     data["notes"] = notes
     if named:
         data["named"] = named_initial_conditions(result, game, pursuer=player, duration=long_duration, dt=dt,
@@ -706,7 +711,7 @@ def format_validation(report) -> str:
     lines = [f"validation of {d['result']} ({d['game']}) with the {p['kind']} pursuer "
              f"(v = {p['speed_mps']:g} m/s, turn bound {p['max_turn_rate_radps']:.4g} rad/s"
              + (f", mu = {p['friction']:g}" if p.get("friction") else "") + ")",
-             f"  {s['samples']} samples per side, margin {s['margin']:g}, band {s['band']}, "
+             f"  {s['samples']} samples per side, margin {s['margin']:g}, band {'inf' if s['band'] is None else format(s['band'], 'g')}, "
              f"horizon {s['horizon_s']:g} s (+{s['tolerance_s']:.3g} s), runs to {s['long_duration_s']:g} s, "
              f"dt {s['dt_s']:g} s, seed {s['seed']}"]
     lines.append(format_validation_table({p["kind"]: d}))

@@ -380,3 +380,15 @@ def test_presets_and_help():
     for cmd in ("run", "solve", "presets", "mesh", "plot", "validate", "pursuer", "table", "export", "compare"):
         assert cmd in helptext
     assert_usage_error(hj("frobnicate", check=False), "frobnicate")
+
+
+def test_progress_bars_are_off_when_quiet_or_not_on_a_terminal():
+    import cli
+
+    for quiet in (True, False):             # pytest's captured stderr is not a terminal
+        progress, close = cli._progress_bar(quiet)
+        assert progress is None
+        close()
+        progress, close = cli._count_bar(quiet, "x")
+        assert progress is None
+        close()
