@@ -35,12 +35,12 @@ def hc_limited(n: int, half_width: float = 0.6, horizon: float = 1.2) -> dict:
     """The converged hc-limited region on an n x n grid: area, reach, convergence, barrier fit."""
     t0 = time.perf_counter()
     res = solve_preset("hc-limited", lo=(-half_width, -half_width), hi=(half_width, half_width),
-                       shape=(n, n), horizon=horizon, times=[0.75 * horizon], keep="all")
+                       shape=(n, n), horizon=horizon, hitting_time=True)
     g, V = res.grid, res.value
     poly = isaacs_capture_region(2.0, 1.5, 1.3, 0.24)
     return {"n": n, "dx": g.spacing[0], "wall_s": time.perf_counter() - t0,
             "subcell_area": subcell_volume(g, V), "node_area": res.volume(),
-            "area_change_last_quarter": subcell_volume(g, V) / subcell_volume(g, res.values[1]) - 1.0,
+            "nodes_joined_last_quarter": int(np.count_nonzero((res.hit_time > 0.75 * horizon) & (V <= 0))),
             "reach_ahead": reach_along(g, V, (0.0, 1.0)), "reach_side": reach_along(g, V, (1.0, 0.0)),
             "reach_behind": reach_along(g, V, (0.0, -1.0)),
             "barrier_area": polygon_area(poly), "barrier_reach": float(poly[:, 1].max()),
@@ -64,7 +64,7 @@ def main(argv=None):
     for r in limited:
         print(f"hc-limited {r['n']}^2 (dx {r['dx']:.4f} m): area {r['subcell_area']:.5f} m^2 (node count "
               f"{r['node_area']:.5f}), reach ahead {r['reach_ahead']:.4f} m, side {r['reach_side']:.4f} m, "
-              f"behind {r['reach_behind']:.4f} m, last-quarter change {100 * r['area_change_last_quarter']:+.3f} %; "
+              f"behind {r['reach_behind']:.4f} m, nodes joined in the last quarter {r['nodes_joined_last_quarter']}; "
               f"barrier: area {r['barrier_area']:.5f}, reach {r['barrier_reach']:.4f}; max |V| on the barrier "
               f"{r['max_abs_V_on_barrier']:.2e}; touch {r['boundary_touch'] or 'none'}; {r['wall_s']:.0f} s")
     if args.json:

@@ -480,9 +480,11 @@ def hc_sweep(pairs, *, v1: float = 1.0, l: float = 0.25, half_width: float = 2.0
         sc = Scenario("hc-sweep", "homicidal-chauffeur", dict(v1=v1, v2=g * v1, R=R, l=l),
                       lo=(-half_width, -half_width), hi=(half_width, half_width), shape=shape,
                       periodic=(False, False), horizon=t2, scheme=scheme, time_integrator=time_integrator)
-        res = solve_scenario(sc, times=[t1, t2], keep="all", warn=False)
+        res = solve_scenario(sc, hitting_time=True, warn=False)
         cell = res.grid.cell_volume
-        a1, a2 = (float(np.count_nonzero(V <= 0)) * cell for V in res.values[1:])
+        # nodes reached by t1 are those with hitting time <= t1
+        a1 = float(np.count_nonzero(res.hit_time <= t1)) * cell
+        a2 = float(np.count_nonzero(res.value <= 0)) * cell
         growth = a2 / a1 - 1.0
         touches = bool(res.metadata["boundary_touch"])
         verdict = "unbounded" if (touches or growth > growth_tol) else "bounded"

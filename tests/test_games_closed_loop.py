@@ -85,6 +85,9 @@ def test_homicidal_chauffeur_fig62_optimal_play():
                            scheme="eno2", time_integrator="rk2", hitting_time=True,
                            times=list(np.arange(0.2, 11.0, 0.2)), keep="all")
     game = get_preset("hc-whole-plane").dynamics
+    # the stored values are one array per output time, and the tube grows between them
+    inside = [np.count_nonzero(v <= 0) for v in res.values]
+    assert inside[0] < inside[len(inside) // 4] < inside[-1], "Result.values are not distinct per time"
     t_capture = res.grid.interpolate(res.hit_time, [0.0, -1.0])
     assert 5.0 < t_capture < 11.0
     kw = dict(times=res.times, horizon=t_capture + 0.3)

@@ -95,16 +95,16 @@ def test_two_frames_describe_the_same_game(air3d):
 
 @pytest.fixture(scope="module")
 def hc_limited():
-    return solve_preset("hc-limited", lo=(-0.6, -0.6), hi=(0.6, 0.6), shape=(121, 121), times=[1.0],
-                        keep="all")
+    return solve_preset("hc-limited", lo=(-0.6, -0.6), hi=(0.6, 0.6), shape=(121, 121), hitting_time=True)
 
 
 def test_hc_limited_converges_to_isaacs_capture_region(hc_limited):
     res = hc_limited
     dx = res.grid.spacing[0]
     assert res.metadata["boundary_touch"] == []
-    a1, a2 = (subcell_volume(res.grid, v) for v in res.values[1:])
-    assert a2 == pytest.approx(a1, rel=2e-3)                   # stopped growing
+    # stopped growing: no node joined the set during the last third of the horizon
+    assert np.count_nonzero(res.hit_time > 1.0) == np.count_nonzero(res.value > 0)
+    a2 = subcell_volume(res.grid, res.value)
     poly = isaacs_capture_region(2.0, 1.5, 1.3, 0.24)
     assert a2 == pytest.approx(polygon_area(poly), rel=0.03)
     assert reach_along(res.grid, res.value, (0, 1)) == pytest.approx(poly[:, 1].max(), abs=2 * dx)
@@ -127,8 +127,7 @@ def test_hc_whole_plane_fills_the_domain():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = solve_preset("hc-whole-plane", lo=(-6, -6), hi=(6, 6), shape=(97, 97), horizon=12.0,
-                           scheme="eno2", time_integrator="rk2", times=[4.0], keep="all")
-    early, late = res.values[1:]
-    assert np.mean(late <= 0) == 1.0 > np.mean(early <= 0)
+                           scheme="eno2", time_integrator="rk2", hitting_time=True)
+    assert np.mean(res.value <= 0) == 1.0 > np.mean(res.hit_time <= 4.0)
     assert {(t["name"], t["side"]) for t in res.metadata["boundary_touch"]} == {
         ("x", "lo"), ("x", "hi"), ("y", "lo"), ("y", "hi")}
