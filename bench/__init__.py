@@ -1,0 +1,1 @@
+"""Benchmarks of hjreach against its peers (not part of the package; never run by CI)."""
