@@ -166,6 +166,14 @@ def one_sided(g, inv_dx, dx, scheme, eps_global):
 
 
 # ---------------------------------------------------------------------------- line kernels
+# Offsets into flat buffers are passed as integers and indices formed as ``offset + i``.
+# Numba would wrap a negative int64 index around, and that check turns every vectorised
+# load and store into a gather or scatter; indices cast to unsigned (``_U``) skip it.
+_U = np.uint64
+# The loops that do the WENO5 arithmetic allow floating-point contraction (fused
+# multiply-add, ``fastmath={"contract"}``, nothing else): it changes results in the last bit
+# only, about 10 % faster.
+
 # The fused stage kernel (hjreach.kernels) works one grid line at a time: a line runs along
 # the last (contiguous) axis, so every loop below is a plain loop over contiguous memory
 # that the compiler vectorises.  The WENO5 formulas are the same as ``_weno_side`` with the
@@ -312,11 +320,11 @@ def pad_line(v, base, n, periodic, w):
     """Copy the line ``v[base:base+n]`` into ``w[3:n+3]`` with three ghost values each side
     (periodic wrap, or the extrapolation of ``_ghost``)."""
     for i in range(n):
-        w[3 + i] = v[base + i]
+        w[3 + i] = v[_U(base + i)]
     if periodic:
         for j in range(3):
-            w[j] = v[base + n - 3 + j]
-            w[n + 3 + j] = v[base + j]
+            w[j] = v[_U(base + n - 3 + j)]
+            w[n + 3 + j] = v[_U(base + j)]
     else:
         v0 = w[3]
         s = abs(v0 - w[4])
@@ -328,7 +336,7 @@ def pad_line(v, base, n, periodic, w):
             w[n + 2 + m] = v0 + m * np.sign(v0) * s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def line_weno(w, n, inv_dx, eps_global, dd, left, right):
     """WENO5 along a padded line ``w`` (see ``pad_line``): ``left[i]`` is the left derivative
     at node ``i``, ``right[i + 1]`` the right one (both arrays hold ``n + 1`` values)."""
@@ -358,21 +366,21 @@ def fill_row(v, base0, stride, j, n, periodic, m, buf, boff):
     if periodic:
         src = base0 + ((j % n + n) % n) * stride
         for i in range(m):
-            buf[boff + i] = v[src + i]
+            buf[_U(boff + i)] = v[_U(src + i)]
     elif j < 0:
         e = base0
         for i in range(m):
-            v0 = v[e + i]
-            buf[boff + i] = v0 + (-j) * np.sign(v0) * abs(v0 - v[e + stride + i])
+            v0 = v[_U(e + i)]
+            buf[_U(boff + i)] = v0 + (-j) * np.sign(v0) * abs(v0 - v[_U(e + stride + i)])
     elif j > n - 1:
         e = base0 + (n - 1) * stride
         for i in range(m):
-            v0 = v[e + i]
-            buf[boff + i] = v0 + (j - n + 1) * np.sign(v0) * abs(v0 - v[e - stride + i])
+            v0 = v[_U(e + i)]
+            buf[_U(boff + i)] = v0 + (j - n + 1) * np.sign(v0) * abs(v0 - v[_U(e - stride + i)])
     else:
         src = base0 + j * stride
         for i in range(m):
-            buf[boff + i] = v[src + i]
+            buf[_U(boff + i)] = v[_U(src + i)]
 
 
 @njit(cache=True, error_model="numpy")
@@ -391,7 +399,7 @@ def _stencil_lines(v, gbuf, base0, stride, i, n, periodic, m):
     return (gbuf, 0, m, 2 * m, 3 * m, 4 * m, 5 * m, 6 * m)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def rows_weno(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, eps_global, left, lo, right, ro):
     """WENO5 left and right derivatives along an axis of stride ``stride`` for the ``m``
     nodes of one line (axis index ``i``; ``base0`` = flat offset of the line with index 0),
@@ -399,17 +407,17 @@ def rows_weno(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, eps_global, lef
     are built in ``gbuf`` (7 m values)."""
     src, o0, o1, o2, o3, o4, o5, o6 = _stencil_lines(v, gbuf, base0, stride, i, n, periodic, m)
     for k in range(m):
-        g0 = src[o0 + k]
-        g1 = src[o1 + k]
-        g2 = src[o2 + k]
-        g3 = src[o3 + k]
-        g4 = src[o4 + k]
-        g5 = src[o5 + k]
-        g6 = src[o6 + k]
+        g0 = src[_U(o0 + k)]
+        g1 = src[_U(o1 + k)]
+        g2 = src[_U(o2 + k)]
+        g3 = src[_U(o3 + k)]
+        g4 = src[_U(o4 + k)]
+        g5 = src[_U(o5 + k)]
+        g6 = src[_U(o6 + k)]
         l, r = weno_pair((g1 - g0) * inv_dx, (g2 - g1) * inv_dx, (g3 - g2) * inv_dx,
                          (g4 - g3) * inv_dx, (g5 - g4) * inv_dx, (g6 - g5) * inv_dx, eps_global)
-        left[lo + k] = l
-        right[ro + k] = r
+        left[_U(lo + k)] = l
+        right[_U(ro + k)] = r
 
 
 @njit(cache=True, error_model="numpy")
@@ -417,36 +425,38 @@ def rows_generic(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, dx, scheme, 
     """``rows_weno`` for any scheme (node by node with ``one_sided``)."""
     src, o0, o1, o2, o3, o4, o5, o6 = _stencil_lines(v, gbuf, base0, stride, i, n, periodic, m)
     for k in range(m):
-        g = (src[o0 + k], src[o1 + k], src[o2 + k], src[o3 + k], src[o4 + k], src[o5 + k], src[o6 + k])
+        g = (src[_U(o0 + k)], src[_U(o1 + k)], src[_U(o2 + k)], src[_U(o3 + k)], src[_U(o4 + k)],
+             src[_U(o5 + k)], src[_U(o6 + k)])
         l, r = one_sided(g, inv_dx, dx, scheme, eps_global)
-        left[lo + k] = l
-        right[ro + k] = r
+        left[_U(lo + k)] = l
+        right[_U(ro + k)] = r
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def diff_row(v, gbuf, base0, stride, j, n, periodic, m, inv_dx, out, o):
     """``out[o + i] = (line(j + 1) - line(j)) / dx`` along an axis (lines as in ``fill_row``)."""
     if periodic or (0 <= j and j + 1 <= n - 1):
         a = base0 + ((j % n + n) % n) * stride
         b = base0 + (((j + 1) % n + n) % n) * stride
         for i in range(m):
-            out[o + i] = (v[b + i] - v[a + i]) * inv_dx
+            out[_U(o + i)] = (v[_U(b + i)] - v[_U(a + i)]) * inv_dx
     else:
         fill_row(v, base0, stride, j, n, periodic, m, gbuf, 0)
         fill_row(v, base0, stride, j + 1, n, periodic, m, gbuf, m)
         for i in range(m):
-            out[o + i] = (gbuf[m + i] - gbuf[i]) * inv_dx
+            out[_U(o + i)] = (gbuf[_U(m + i)] - gbuf[i]) * inv_dx
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def rows_interface(D, o0, o1, o2, o3, o4, m, eps_global, right, ro, left, lo):
     """WENO5 at the interfaces between two neighbouring lines, from the five difference
     lines ``D[o0:o0+m] .. D[o4:o4+m]`` around them: the right derivatives of the lower
     line go to ``right[ro:ro+m]``, the left derivatives of the upper line to ``left[lo:lo+m]``."""
     for i in range(m):
-        r, l = weno_interface(D[o0 + i], D[o1 + i], D[o2 + i], D[o3 + i], D[o4 + i], eps_global)
-        right[ro + i] = r
-        left[lo + i] = l
+        r, l = weno_interface(D[_U(o0 + i)], D[_U(o1 + i)], D[_U(o2 + i)], D[_U(o3 + i)], D[_U(o4 + i)],
+                              eps_global)
+        right[_U(ro + i)] = r
+        left[_U(lo + i)] = l
 
 
 @njit(cache=True, parallel=True)
