@@ -420,6 +420,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     kept = [stepper.to_game(V)] if keep == "all" else []
     kept_times = [0.0] if keep == "all" else []
 
+    post_step = obstacle is not None or hitting_time or convergence_tol is not None
     t0 = time.perf_counter()
     tau = 0.0
     steps = 0
@@ -433,7 +434,8 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
             new, dt, spare = stepper.step(V, bufs, remaining)
             if dt >= remaining * (1 - 1e-12):
                 dt = remaining
-            change = _post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
+            if post_step:  # obstacle, hitting time, largest change: one pass, only when asked for
+                change = _post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
             bufs = spare
             V = new
             tau = t_out if dt == remaining else tau + dt
