@@ -18,18 +18,25 @@ Work layout
 -----------
 The kernel sees the value array in an *internal axis order* (a permutation of the game's
 axes chosen by the solver; the game's functions still receive ``x`` and ``p`` in the
-game's order).  Call the last internal axis ``B`` (contiguous in memory) and the one before
-it ``A``; the axes before ``A`` are the *outer* axes.  The parallel work unit is a block of
-consecutive lines along ``B`` in one ``(A, B)`` plane, processed line by line:
+game's order).  Call the last internal axis ``B`` (contiguous in memory), the one before it
+``A`` and the one before that (3-D and up) the sweep axis ``K``; any axes before ``K`` are
+the *pairwise* axes.  A parallel work unit is a block of planes along ``K`` times a block
+of lines along ``A`` (for one index of the pairwise axes), processed plane by plane and line
+by line:
 
 * along ``B`` the line is copied with its ghost values into a small buffer and each WENO5
   interface is computed once and used by the nodes on both sides of it
   (:func:`hjreach.stencils.weno_interface`);
 * along ``A`` the same interface sharing runs across consecutive lines, with a ring of five
   first-difference lines;
-* along each outer axis both sides are formed node by node (:func:`weno_pair`) from seven
-  lines read in place (or rebuilt with ghost values next to a non-periodic edge);
+* along ``K`` it runs across consecutive planes, with a ring of five first-difference
+  planes (restricted to the unit's lines);
+* along each pairwise axis both sides are formed node by node (:func:`weno_pair`) from
+  seven lines read in place (or rebuilt with ghost values next to a non-periodic edge);
 * last, one loop over the line calls the game's functions and writes the result.
+
+Schemes other than WENO5 use the same layout with node-by-node stencils on every axis but
+``B``.
 
 Each generated module holds one variant (WENO5 or the other schemes; the Lax-Friedrichs
 variant; whether the largest ``alpha_i`` is recorded), so a solve compiles one loop body.
@@ -69,6 +76,7 @@ from hjreach.stencils import (pad_line, line_weno, line_generic, rows_weno, rows
 from {ham_mod} import {ham_name} as _ham
 from {pb_mod} import {pb_name} as _pb
 '''
+
 
 def _indent(lines, n):
     pad = " " * n
