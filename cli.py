@@ -698,6 +698,9 @@ def _add_validate(subparsers):
                    help="runs last this many horizons (default 2)")
     p.add_argument("--strategy", choices=list(STRATEGIES), default="lookahead",
                    help="how the players use the value function (default lookahead)")
+    p.add_argument("--inside-play", choices=["value", "hit-time"], default="value",
+                   help="inside states: steer by the value (default) or play the minimum-time game on "
+                        "the hitting time (needs a result solved with --hitting-time)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="draw a few trajectories")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -713,6 +716,10 @@ def _cmd_validate(args) -> int:
     if args.long_factor < 1:
         raise UsageError(f"--long-factor must be >= 1, got {args.long_factor:g}")
     game_from_result(result)
+    inside_play = args.inside_play.replace("-", "_")
+    if inside_play == "hit_time" and result.hit_time is None:
+        raise UsageError(f"validate: --inside-play hit-time needs hitting times, which {args.result!r} does not "
+                         "store: solve with --hitting-time")
     if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
         raise UsageError(f"validate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
                          "does not record one: give --friction MU")
@@ -720,7 +727,8 @@ def _cmd_validate(args) -> int:
     try:
         report = validate_result(result, pursuer=args.pursuer, samples=args.samples, margin=args.margin,
                                  band=args.band, seed=args.seed, dt=args.dt, long_factor=args.long_factor,
-                                 friction=args.friction, strategy=args.strategy, progress=progress)
+                                 friction=args.friction, strategy=args.strategy, inside_play=inside_play,
+                                 progress=progress)
     finally:
         close()
     if args.plot is not None:

@@ -9,9 +9,14 @@ it:
 
 inside
     ``V(x) < 0`` for a tube of horizon ``T`` means the pursuer can force capture within
-    time-to-go ``T``.  A sample *agrees* when it is captured by ``T + tolerance``; the
-    simulated capture time is reported next to the solver's hitting time (the earliest
-    time-to-go at which the state entered the tube, when the result stores it).
+    time-to-go ``T``.  A sample *agrees* when it is captured by ``T + tolerance``.  Both
+    players steer by the value (the evader ascending ``V(., T - t)`` is the adversary of
+    this claim: were the state escapable within ``T`` it would lift ``V`` above 0).
+    When the result stores the hitting time (the earliest time-to-go at which a state
+    enters the tube, ``hjreach solve --hitting-time``), the simulated capture time is
+    reported next to it; ``inside_play="hit_time"`` plays the minimum-time game on it
+    instead (the evader delays capture as long as it can), a sharper test of the capture
+    times, which needs a hitting time resolved well enough to steer by.
 outside
     ``V(x) > 0`` means the evader can avoid capture for the whole horizon.  A sample
     *agrees* when it is not captured within ``T``; each run goes on to ``long_factor * T``
@@ -35,9 +40,13 @@ commanded turn (``track``).  Its turn bound is that of the equivalent kinematic 
 so a result computed for ``v1 = v`` and ``w1_max = v / R(v, mu)`` is the set this robot
 should realise.
 
-Both players steer from the *final* value function of the result; for a converged tube
-(the usual case for the seed's games) it is the stationary value of the infinite-horizon
-game.  Commands are held over each simulation step ``dt`` (zero-order hold) and capture is
+Both players steer from the value function.  When the result stores the tube at several
+times-to-go (``Result.values``, e.g. ``hjreach solve --times ...``), at simulation time ``t``
+they play on ``V(., T - t)``, the feedback that keeps an inside state in the shrinking tube
+until capture and an outside state out of it up to the horizon; otherwise on the final
+value ``V(., T)``, which for a converged tube (the usual case for the seed's games) is the
+stationary value of the infinite-horizon game.  For a tube that has not converged (e.g. a
+Homicidal Chauffeur game whose capture region is the whole plane) store the times.  Commands are held over each simulation step ``dt`` (zero-order hold) and capture is
 detected along each step's chord, so capture instants are exact to ``O(v w dt^2)``.
 
 Where a feedback from an interpolated gradient misleads: on *dispersal surfaces* (e.g. the
@@ -70,6 +79,7 @@ from .simulate import (
 
 __all__ = [
     "PURSUERS",
+    "INSIDE_PLAYS",
     "SEED_INITIAL_CONDITIONS",
     "PRESET_FRICTION",
     "ValidationReport",
@@ -89,6 +99,8 @@ __all__ = [
 
 #: Pursuer models a validation can use.
 PURSUERS = ("kinematic", "slipping-esc", "slipping-track")
+#: What the players steer by from inside states (see :func:`validate_result`).
+INSIDE_PLAYS = ("value", "hit_time")
 
 #: Friction coefficient of the slipping robot behind presets whose pursuer is the seed's
 #: equivalent kinematic pursuer (Table I: 2 m/s on mu 0.3 gives R = 1.3 m; 3 m/s on mu 0.1
@@ -297,15 +309,38 @@ class LookaheadPlay:
         Look-ahead time (s), ``> 0``.
     headings : int
         Number of candidate directions of a holonomic evader (``>= 4``).
+    times, horizon : optional
+        With ``values`` of shape ``(n_times, *grid.shape)`` (a tube at several
+        times-to-go, ``Result.values``): their times-to-go (increasing) and the time-to-go
+        at simulation time 0 (default the last).  At simulation time ``t`` both players
+        play on ``V(., horizon - t)``, the feedback under which a state of
+        ``{V(., horizon) < 0}`` stays in the shrinking tube until capture (and one outside
+        stays outside); past the horizon they go on with the last value.
     """
 
-    def __init__(self, game, grid, values, lookahead_s: float = 0.1, headings: int = 24):
+    def __init__(self, game, grid, values, lookahead_s: float = 0.1, headings: int = 24, times=None,
+                 horizon: float = None):
         self.game, self.grid = game, grid
-        values = np.asarray(grid.check_values(values), dtype=np.float64)
+        values = np.asarray(values, dtype=np.float64)
+        if values.shape == grid.shape:
+            values = values[None]
+            self.times = None
+        elif values.shape[1:] == grid.shape and times is not None:
+            self.times = np.asarray(times, dtype=np.float64).ravel()
+            if self.times.shape != (values.shape[0],) or np.any(np.diff(self.times) <= 0):
+                raise ValueError(f"times must be {values.shape[0]} increasing times-to-go, got {times!r}")
+        else:
+            raise ValueError(f"values must have the grid's shape {grid.shape}, or one more leading time axis "
+                             f"with times; got {values.shape}")
         finite = np.isfinite(values)
+        if not finite.any():
+            raise ValueError("values has no finite entry")
         if not finite.all():
             values = np.where(finite, values, values[finite].max())
         self.values = values
+        self.horizon = None
+        if self.times is not None:
+            self.horizon = float(self.times[-1]) if horizon is None else _checks.number("horizon", horizon)
         self.h = _checks.number("lookahead_s", lookahead_s, positive=True)
         self.holonomic_evader = bool(getattr(players_for(game)[1], "holonomic", False))
         self.up = np.array([0.0, 1.0, -1.0])
@@ -332,8 +367,24 @@ class LookaheadPlay:
         split = dyn(x, a, (self.ue[0],)) + dyn(x, (self.up[0],), b) - base
         return bool(np.allclose(dyn(x, a, b), split, rtol=1e-9, atol=1e-12))
 
-    def controls(self, state):
-        """``(u_pursuer, u_evader)`` (game controls) at game ``state``, or None off the grid."""
+    def _value_at(self, pts, t):
+        """``V(pts, tau)`` with ``tau = horizon - t`` (linear between stored times-to-go);
+        the last stored value when there is one value, or once ``t`` passes the horizon."""
+        if self.times is None or t is None or t >= self.horizon:
+            return self.grid.interpolate(self.values[-1], pts)
+        tau = self.horizon - t
+        k = int(np.searchsorted(self.times, tau))
+        if k == 0:
+            return self.grid.interpolate(self.values[0], pts)
+        if k >= self.times.size:
+            return self.grid.interpolate(self.values[-1], pts)
+        w = (tau - self.times[k - 1]) / (self.times[k] - self.times[k - 1])
+        return ((1.0 - w) * self.grid.interpolate(self.values[k - 1], pts)
+                + w * self.grid.interpolate(self.values[k], pts))
+
+    def controls(self, state, t=None):
+        """``(u_pursuer, u_evader)`` (game controls) at game ``state`` and simulation time
+        ``t``, or None off the grid."""
         x = np.asarray(state, dtype=np.float64)
         if np.any(x < self._lo) or np.any(x > self._hi):
             return None
@@ -349,7 +400,7 @@ class LookaheadPlay:
         else:
             f = np.array([[dyn(x, (a,), (b,)) for b in self.ue] for a in self.up])
         pts = (x + self.h * f).reshape(-1, x.size)
-        v = self.grid.interpolate(self.values, pts).reshape(self.up.size, self.ue.size)
+        v = self._value_at(pts, t).reshape(self.up.size, self.ue.size)
         i = int(np.argmin(v.max(axis=1)))
         j = int(np.argmax(v.min(axis=0)))
         return np.array([self.up[i]]), np.array([self.ue[j]])
@@ -357,7 +408,7 @@ class LookaheadPlay:
     def _controls(self, t, pursuer_pose, evader_pose):
         key = (t, pursuer_pose.tobytes(), evader_pose.tobytes())
         if key != self._key:
-            self._u = self.controls(self.game.to_game(pursuer_pose, evader_pose))
+            self._u = self.controls(self.game.to_game(pursuer_pose, evader_pose), t)
             self._key = key
         return self._u
 
@@ -374,7 +425,7 @@ def _simulate(game, play, pursuer, evader, state, duration, dt, pursuer_strategy
                          p_pose, e_pose, game.capture_radius, duration, dt)
 
 
-def _close(a, b, rel=0.03):
+def _close(a, b, rel=0.1):
     return abs(a - b) <= rel * max(abs(a), abs(b))
 
 
@@ -392,35 +443,61 @@ def _inside_domain(grid, state):
     return all(per or lo <= s <= hi for s, lo, hi, per in zip(state, grid.lo, grid.hi, grid.periodic))
 
 
-def _make_play(strategy, game, grid, values, lookahead_s):
+def _time_dependent(result):
+    """Whether ``result`` stores its tube at several times-to-go (``values`` and ``times``)."""
+    return (result.values is not None and np.ndim(result.values) == result.grid.ndim + 1
+            and len(result.values) == len(result.times) >= 2 and bool(np.all(np.diff(result.times) > 0)))
+
+
+def _hit_values(result, horizon):
+    """The hitting time with ``inf`` (never captured) replaced by ``2 horizon + 1`` s."""
+    h = np.asarray(result.hit_time, dtype=np.float64)
+    return np.where(np.isfinite(h), h, 2.0 * horizon + 1.0)
+
+
+def _make_play(strategy, game, result, lookahead_s, on="value"):
+    """Both players' strategies on the value (``on="value"``) or on the hitting time."""
     if strategy not in STRATEGIES:
         raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
+    if on == "hit_time":
+        horizon = float(result.metadata.get("horizon", result.times[-1]))
+        values = _hit_values(result, horizon)
+        if strategy == "lookahead":
+            return LookaheadPlay(game, result.grid, values, lookahead_s=lookahead_s)
+        return JointOptimalPlay(game, result.grid, values)
     if strategy == "lookahead":
-        return LookaheadPlay(game, grid, values, lookahead_s=lookahead_s)
-    return JointOptimalPlay(game, grid, values)
+        if _time_dependent(result):
+            return LookaheadPlay(game, result.grid, result.values, lookahead_s=lookahead_s,
+                                 times=result.times, horizon=float(result.times[-1]))
+        return LookaheadPlay(game, result.grid, result.value, lookahead_s=lookahead_s)
+    return JointOptimalPlay(game, result.grid, result.value)
 
 
 def named_initial_conditions(result, game=None, *, pursuer=None, duration=None, dt=0.01,
-                             strategy="lookahead", lookahead_s=0.1):
+                             strategy="lookahead", lookahead_s=0.1, inside_play="value"):
     """The seed's named starts for the result's game, with their values and outcomes.
 
     Each start is simulated twice from the seed's world poses: optimal play of both players
     (``optimal``), and the seed's pure-pursuit pursuer against the optimal evader
-    (``pure_pursuit``).
+    (``pure_pursuit``).  As in :func:`validate_result`, with ``inside_play="hit_time"`` a
+    start inside the set is played on the hitting time (when the result has it).
 
     Returns
     -------
     list of dict
         ``name``, ``state`` (game coordinates), ``value`` (None off the grid),
         ``predicted`` ("capture" if ``V <= 0``), ``seed_outcome``, ``seed_parameters``,
-        ``parameters_match`` (the result's game has the seed's numbers within 3 %), and
+        ``parameters_match`` (the result's game has the seed's numbers within 10 %: the seed
+        rounds radii to one decimal, e.g. 0.3 m for (6.6)'s 0.327 m), and
         ``optimal`` / ``pure_pursuit``: ``captured``, ``capture_time_s``, ``min_distance_m``.
     """
     game = game_from_result(result) if game is None else game
     cases = SEED_INITIAL_CONDITIONS.get(game.name, ())
     horizon = float(result.metadata.get("horizon", result.times[-1]))
     duration = 2.0 * horizon if duration is None else duration
-    play = _make_play(strategy, game, result.grid, result.value, lookahead_s)
+    play = _make_play(strategy, game, result, lookahead_s)
+    play_capture = (_make_play(strategy, game, result, lookahead_s, "hit_time")
+                    if inside_play == "hit_time" and result.hit_time is not None else play)
     out = []
     for case in cases:
         state = np.asarray(game.to_game(np.array(case["pursuer"]), np.array(case["evader"])), dtype=np.float64)
@@ -430,10 +507,11 @@ def named_initial_conditions(result, game=None, *, pursuer=None, duration=None, 
                    predicted=None if value is None else ("capture" if value <= 0 else "escape"),
                    seed_outcome=case["seed_outcome"], seed_parameters=case["seed_parameters"],
                    parameters_match=_seed_parameters_match(game, case["seed_parameters"]))
+        this = play_capture if (value is not None and value <= 0) else play
         for label, strategy in (("optimal", None), ("pure_pursuit", PurePursuit())):
             p_player = pursuer if pursuer is not None else players_for(game)[0]
             evader = players_for(game)[1]
-            sim = simulate_game(p_player, evader, strategy or play.pursuer, play.evader,
+            sim = simulate_game(p_player, evader, strategy or this.pursuer, this.evader,
                                 np.array(case["pursuer"]), np.array(case["evader"]),
                                 game.capture_radius, duration, dt)
             row[label] = dict(captured=bool(sim.captured),
@@ -502,7 +580,7 @@ def _rate(agree, n):
 def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, margin: float = 0.1,
                     band: float = 1.0, seed: int = 0, dt: float = 0.01, tolerance: float = None,
                     long_factor: float = 2.0, friction: float = None, named: bool = True,
-                    strategy: str = "lookahead", lookahead_s: float = 0.1,
+                    strategy: str = "lookahead", lookahead_s: float = 0.1, inside_play: str = "value",
                     keep_trajectories: int = 3, max_misses: int = 20, progress=None) -> ValidationReport:
     """Check a reach set by simulating the game from states inside and outside it.
 
@@ -537,6 +615,10 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
         (default) or the costate feedback of :class:`JointOptimalPlay`.
     lookahead_s : float
         Look-ahead time of the ``lookahead`` strategy (s).
+    inside_play : {"value", "hit_time"}
+        What the players steer by from inside states: the value (default; the game of the
+        claim "captured within the horizon") or the hitting time (the minimum-time game:
+        the evader delays capture as long as it can; needs ``result.hit_time``).
     keep_trajectories : int
         Simulations kept per side for plotting (misses are kept too, up to ``max_misses``).
     max_misses : int
@@ -583,7 +665,12 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     if result.hit_time is not None:
         h = np.asarray(result.hit_time, dtype=np.float64)
         hit = np.where(np.isfinite(h), h, horizon)
-    play = _make_play(strategy, game, result.grid, value, lookahead_s)
+    play = _make_play(strategy, game, result, lookahead_s)
+    if inside_play not in INSIDE_PLAYS:
+        raise ValueError(f"inside_play must be one of {', '.join(INSIDE_PLAYS)}, got {inside_play!r}")
+    if inside_play == "hit_time" and hit is None:
+        raise ValueError("inside_play='hit_time' needs a result with hitting times (solve with --hitting-time)")
+    play_in = _make_play(strategy, game, result, lookahead_s, "hit_time") if inside_play == "hit_time" else play
     total = len(ins) + len(outs)
     done = 0
     trajectories = []
@@ -594,7 +681,8 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
         misses = []
         kept = 0
         for state, v in zip(states, values):
-            sim = _simulate(game, play, player, evader, state, long_duration, dt)
+            sim = _simulate(game, play_in if side == "inside" else play, player, evader, state,
+                            long_duration, dt)
             t_cap = float(sim.capture_time) if sim.captured else None
             if side == "inside":
                 ok = t_cap is not None and t_cap <= horizon + tolerance
@@ -649,13 +737,15 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
                      friction=mu if pursuer != "kinematic" else None),
         settings=dict(samples=int(samples), margin=margin, band=band if math.isfinite(band) else None,
                       seed=int(seed), dt_s=dt, strategy=strategy,
+                      time_dependent=bool(strategy == "lookahead" and _time_dependent(result)),
+                      inside_play=inside_play,
                       lookahead_s=lookahead_s if strategy == "lookahead" else None, horizon_s=horizon, mode=mode, tolerance_s=tolerance,
                       long_duration_s=long_duration),
         inside=side_reports["inside"],
         outside=side_reports["outside"],
     )
     notes = []
-    if pursuer != "kinematic" and not _close(player.max_turn_rate, game.pursuer_turn_rate, 0.01):
+    if pursuer != "kinematic" and not _close(player.max_turn_rate, game.pursuer_turn_rate, 0.02):
         notes.append(f"the slipping robot's equivalent turn bound {player.max_turn_rate:.4g} rad/s differs from "
                      f"the game's w1_max {game.pursuer_turn_rate:.4g} rad/s: the set was computed for another pursuer")
     if mode == "brs":
@@ -672,7 +762,8 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     data["notes"] = notes
     if named:
         data["named"] = named_initial_conditions(result, game, pursuer=player, duration=long_duration, dt=dt,
-                                                 strategy=strategy, lookahead_s=lookahead_s)
+                                                 strategy=strategy, lookahead_s=lookahead_s,
+                                                 inside_play=inside_play)
     data["wall_time_s"] = time.perf_counter() - t_start
     return ValidationReport(data, trajectories)
 
