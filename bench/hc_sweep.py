@@ -55,7 +55,9 @@ def main(argv=None):
     args = ap.parse_args(argv)
     pairs = [(g, f * whole_plane_threshold(g)) for g in G_VALUES for f in FACTORS]
     t0 = time.perf_counter()
-    rows = hc_sweep(pairs, shape=81 if args.quick else 161)
+    rows = hc_sweep(pairs, shape=81 if args.quick else 161,
+                    progress=lambda r: print(f"  g={r['g']:.2f} l/R={r['l_over_R']:.4f}: {r['verdict']} "
+                                             f"({time.perf_counter() - t0:.0f} s)", flush=True))
     print(f"sweep: {len(rows)} pairs in {time.perf_counter() - t0:.0f} s, v1 = 1 m/s, l = 0.25 m, "
           f"domain [-2, 2]^2, areas at 3 s and 6 s")
     print(format_hc_sweep(rows))

@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
 from typing import Mapping
 
@@ -200,12 +200,13 @@ class Scenario:
         if unknown:
             raise TypeError(f"unknown override(s) {', '.join(unknown)} for a {self.game} scenario; "
                             f"allowed: {', '.join(sorted(own | allowed))}")
-        for a, b in (("R1", "w1_max"), ("R2", "w2_max")):
-            if a in overrides and b in overrides:
-                raise ValueError(f"give either {b} or {a}, not both (got {b}={overrides[b]!r}, {a}={overrides[a]!r})")
         params = dict(self.parameters)
-        for key in overrides.keys() & allowed:
-            params.pop(_ALTERNATIVES.get(key, ""), None)
+        for key in sorted(overrides.keys() & allowed):
+            alt = _ALTERNATIVES.get(key)
+            if alt in overrides:
+                raise ValueError(f"give either {key} or {alt}, not both "
+                                 f"(got {key}={overrides[key]!r}, {alt}={overrides[alt]!r})")
+            params.pop(alt, None)
             params[key] = overrides[key]
         changes = {k: v for k, v in overrides.items() if k in own}
         return replace(self, parameters=params, **changes)

@@ -17,7 +17,6 @@ from games.presets import (
     reach_along,
     subcell_volume,
 )
-from games.two_cars import TwoCars
 
 
 @pytest.mark.parametrize("name", list(PRESETS))
