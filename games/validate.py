@@ -70,7 +70,6 @@ from . import _checks
 from .presets import GAMES, make_game
 from .simulate import (
     KinematicCar,
-    MoveAway,
     OptimalStrategy,
     PurePursuit,
     players_for,
@@ -88,7 +87,6 @@ __all__ = [
     "make_pursuer",
     "sample_states",
     "JointOptimalPlay",
-    "LookaheadPlay",
     "STRATEGIES",
     "named_initial_conditions",
     "validate_result",
@@ -247,176 +245,59 @@ def sample_states(result, side: str, n: int, *, margin: float = 0.1, band: float
 
 
 class JointOptimalPlay:
-    """Both players' optimal commands from one value function, computed once per step.
+    """Both players' strategies from one value function, for :func:`simulate_game`.
 
-    ``pursuer`` and ``evader`` are strategies for :func:`games.simulate.simulate_game`; the
-    costate is interpolated once per step and shared (the two calls of a step see the same
-    poses).  Off the grid the pursuer plays pure pursuit and the evader moves away, as
-    :class:`games.simulate.OptimalStrategy` does.
-    """
-
-    def __init__(self, game, grid, values):
-        self._opt = OptimalStrategy(game, grid, values, "pursuer")
-        self.game = game
-        self._pp = PurePursuit()
-        self._away = MoveAway("evader")
-        self._key = None
-        self._u = None
-
-    def _controls(self, t, pursuer_pose, evader_pose):
-        key = (t, pursuer_pose.tobytes(), evader_pose.tobytes())
-        if key != self._key:
-            self._u = self._opt.controls(self.game.to_game(pursuer_pose, evader_pose))
-            self._key = key
-        return self._u
-
-    def pursuer(self, t, pursuer_pose, evader_pose, player):
-        u = self._controls(t, pursuer_pose, evader_pose)
-        if u is None:
-            return self._pp(t, pursuer_pose, evader_pose, player)
-        return self.game.command_from_control("pursuer", u[0], pursuer_pose, evader_pose)
-
-    def evader(self, t, pursuer_pose, evader_pose, player):
-        u = self._controls(t, pursuer_pose, evader_pose)
-        if u is None:
-            return self._away(t, pursuer_pose, evader_pose, player)
-        return self.game.command_from_control("evader", u[1], pursuer_pose, evader_pose)
-
-
-class LookaheadPlay:
-    """Both players' commands by a one-step minimax look-ahead on the value function.
-
-    Every candidate pair of controls (pursuer turn fractions ``-1, 0, 1``; evader turn
-    fractions ``-1, 0, 1``, or ``headings`` directions for a holonomic evader) is held for
-    ``lookahead_s`` seconds (one Euler step of the game's dynamics) and ``V`` is
-    interpolated at the predicted states.  The pursuer takes the control whose worst case
-    over the evader's replies is lowest, the evader the one whose worst case over the
-    pursuer's replies is highest: the discrete-time form of the saddle-point feedback.
-
-    Unlike the gradient feedback of :class:`JointOptimalPlay` it needs no costate, so it
-    stays right on kinks of ``V`` (dispersal surfaces, where the central-difference
-    gradient averages two sides), as long as the look-ahead moves the state by about a
-    grid cell or more.  Off the grid: pure pursuit and moving away.
-
-    When the two players' effects on ``xdot`` add (true of both games here; checked once),
-    ``n_p + n_e - 1`` evaluations of the dynamics give all ``n_p n_e`` candidates.
+    ``pursuer`` and ``evader`` are :class:`games.simulate.OptimalStrategy` objects of the
+    two roles sharing the value (``method="lookahead"``: each player's one-step minimax on
+    the interpolated value, right also on kinks of ``V`` such as dispersal surfaces, where
+    the central-difference gradient averages two sides; ``"gradient"``: the game's
+    closed-form optimal controls at the interpolated costate).  With values over time
+    (``times``), at simulation time ``t`` both play on ``V(., horizon - t)``; once ``t``
+    passes the horizon they go on with the value at the horizon (the stationary guess,
+    exact for a converged tube) rather than with the bare target.  Off the grid the
+    pursuer plays pure pursuit and the evader moves away.
 
     Parameters
     ----------
-    game, grid, values
+    game, grid, values, times, horizon
         As for :class:`games.simulate.OptimalStrategy`.
-    lookahead_s : float
-        Look-ahead time (s), ``> 0``.
-    headings : int
-        Number of candidate directions of a holonomic evader (``>= 4``).
-    times, horizon : optional
-        With ``values`` of shape ``(n_times, *grid.shape)`` (a tube at several
-        times-to-go, ``Result.values``): their times-to-go (increasing) and the time-to-go
-        at simulation time 0 (default the last).  At simulation time ``t`` both players
-        play on ``V(., horizon - t)``, the feedback under which a state of
-        ``{V(., horizon) < 0}`` stays in the shrinking tube until capture (and one outside
-        stays outside); past the horizon they go on with the last value.
+    method : {"lookahead", "gradient"}
+    lookahead_s : float, optional
+        Look-ahead time (s) of the ``lookahead`` method.
     """
 
-    def __init__(self, game, grid, values, lookahead_s: float = 0.1, headings: int = 24, times=None,
-                 horizon: float = None):
-        self.game, self.grid = game, grid
-        values = np.asarray(values, dtype=np.float64)
-        if values.shape == grid.shape:
-            values = values[None]
-            self.times = None
-        elif values.shape[1:] == grid.shape and times is not None:
-            self.times = np.asarray(times, dtype=np.float64).ravel()
-            if self.times.shape != (values.shape[0],) or np.any(np.diff(self.times) <= 0):
-                raise ValueError(f"times must be {values.shape[0]} increasing times-to-go, got {times!r}")
-        else:
-            raise ValueError(f"values must have the grid's shape {grid.shape}, or one more leading time axis "
-                             f"with times; got {values.shape}")
-        finite = np.isfinite(values)
-        if not finite.any():
-            raise ValueError("values has no finite entry")
-        if not finite.all():
-            values = np.where(finite, values, values[finite].max())
-        self.values = values
-        self.horizon = None
-        if self.times is not None:
-            self.horizon = float(self.times[-1]) if horizon is None else _checks.number("horizon", horizon)
-        self.h = _checks.number("lookahead_s", lookahead_s, positive=True)
-        self.holonomic_evader = bool(getattr(players_for(game)[1], "holonomic", False))
-        self.up = np.array([0.0, 1.0, -1.0])
-        if self.holonomic_evader:
-            n = int(headings)
-            if n < 4:
-                raise ValueError(f"headings must be >= 4, got {headings!r}")
-            self.ue = 2.0 * np.pi * np.arange(n) / n
-        else:
-            self.ue = np.array([0.0, 1.0, -1.0])
-        self._lo = np.array([lo if not per else -np.inf for lo, per in zip(grid.lo, grid.periodic)])
-        self._hi = np.array([hi if not per else np.inf for hi, per in zip(grid.hi, grid.periodic)])
-        self._pp = PurePursuit()
-        self._away = MoveAway("evader")
-        self._key = None
-        self._u = None
-        self._split = None
+    def __init__(self, game, grid, values, method: str = "lookahead", lookahead_s: float = None,
+                 times=None, horizon: float = None):
+        kw = dict(method=method, lookahead=lookahead_s, times=times, horizon=horizon)
+        self._p = OptimalStrategy(game, grid, values, "pursuer", **kw)
+        self._e = OptimalStrategy(game, grid, values, "evader", **kw)
+        self.game = game
+        self.horizon = self._p.horizon
 
-    def _separable(self, x):
-        """Whether the players' effects on ``xdot`` add (checked at ``x``)."""
-        dyn = self.game.dynamics
-        a, b = (self.up[1],), (self.ue[1],)
-        base = dyn(x, (self.up[0],), (self.ue[0],))
-        split = dyn(x, a, (self.ue[0],)) + dyn(x, (self.up[0],), b) - base
-        return bool(np.allclose(dyn(x, a, b), split, rtol=1e-9, atol=1e-12))
+    def reset(self):
+        self._p.reset()
+        self._e.reset()
 
-    def _value_at(self, pts, t):
-        """``V(pts, tau)`` with ``tau = horizon - t`` (linear between stored times-to-go);
-        the last stored value when there is one value, or once ``t`` passes the horizon."""
-        if self.times is None or t is None or t >= self.horizon:
-            return self.grid.interpolate(self.values[-1], pts)
-        tau = self.horizon - t
-        k = int(np.searchsorted(self.times, tau))
-        if k == 0:
-            return self.grid.interpolate(self.values[0], pts)
-        if k >= self.times.size:
-            return self.grid.interpolate(self.values[-1], pts)
-        w = (tau - self.times[k - 1]) / (self.times[k] - self.times[k - 1])
-        return ((1.0 - w) * self.grid.interpolate(self.values[k - 1], pts)
-                + w * self.grid.interpolate(self.values[k], pts))
+    def _t(self, t):
+        return 0.0 if self.horizon is not None and t >= self.horizon else t
 
-    def controls(self, state, t=None):
-        """``(u_pursuer, u_evader)`` (game controls) at game ``state`` and simulation time
+    def controls(self, state, t: float = 0.0):
+        """``(u_pursuer, u_evader)``: each player's own choice at game ``state`` and time
         ``t``, or None off the grid."""
-        x = np.asarray(state, dtype=np.float64)
-        if np.any(x < self._lo) or np.any(x > self._hi):
+        up = self._p.controls(state, self._t(t))
+        if up is None:
             return None
-        dyn = self.game.dynamics
-        if self._split is None:
-            self._split = self._separable(x)
-        if self._split:
-            # xdot(a, b) = xdot(a, b0) + xdot(a0, b) - xdot(a0, b0): n_p + n_e - 1 calls
-            b0 = (self.ue[0],)
-            fp = np.array([dyn(x, (a,), b0) for a in self.up])
-            fe = np.array([dyn(x, (self.up[0],), (b,)) for b in self.ue])
-            f = fp[:, None, :] + fe[None, :, :] - fp[0][None, None, :]
-        else:
-            f = np.array([[dyn(x, (a,), (b,)) for b in self.ue] for a in self.up])
-        pts = (x + self.h * f).reshape(-1, x.size)
-        v = self._value_at(pts, t).reshape(self.up.size, self.ue.size)
-        i = int(np.argmin(v.max(axis=1)))
-        j = int(np.argmax(v.min(axis=0)))
-        return np.array([self.up[i]]), np.array([self.ue[j]])
+        return up[0], self._e.controls(state, self._t(t))[1]
 
-    def _controls(self, t, pursuer_pose, evader_pose):
-        key = (t, pursuer_pose.tobytes(), evader_pose.tobytes())
-        if key != self._key:
-            self._u = self.controls(self.game.to_game(pursuer_pose, evader_pose), t)
-            self._key = key
-        return self._u
+    def pursuer(self, t, pursuer_pose, evader_pose, player):
+        return self._p(self._t(t), pursuer_pose, evader_pose, player)
 
-    pursuer = JointOptimalPlay.pursuer
-    evader = JointOptimalPlay.evader
+    def evader(self, t, pursuer_pose, evader_pose, player):
+        return self._e(self._t(t), pursuer_pose, evader_pose, player)
 
 
-STRATEGIES = {"lookahead": LookaheadPlay, "gradient": JointOptimalPlay}
+#: How the players turn the value into commands (``method`` of :class:`JointOptimalPlay`).
+STRATEGIES = ("lookahead", "gradient")
 
 
 def _simulate(game, play, pursuer, evader, state, duration, dt, pursuer_strategy=None):
@@ -461,16 +342,11 @@ def _make_play(strategy, game, result, lookahead_s, on="value"):
         raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     if on == "hit_time":
         horizon = float(result.metadata.get("horizon", result.times[-1]))
-        values = _hit_values(result, horizon)
-        if strategy == "lookahead":
-            return LookaheadPlay(game, result.grid, values, lookahead_s=lookahead_s)
-        return JointOptimalPlay(game, result.grid, values)
-    if strategy == "lookahead":
-        if _time_dependent(result):
-            return LookaheadPlay(game, result.grid, result.values, lookahead_s=lookahead_s,
-                                 times=result.times, horizon=float(result.times[-1]))
-        return LookaheadPlay(game, result.grid, result.value, lookahead_s=lookahead_s)
-    return JointOptimalPlay(game, result.grid, result.value)
+        return JointOptimalPlay(game, result.grid, _hit_values(result, horizon), strategy, lookahead_s)
+    if _time_dependent(result):
+        return JointOptimalPlay(game, result.grid, result.values, strategy, lookahead_s,
+                                times=result.times, horizon=float(result.times[-1]))
+    return JointOptimalPlay(game, result.grid, result.value, strategy, lookahead_s)
 
 
 def named_initial_conditions(result, game=None, *, pursuer=None, duration=None, dt=0.01,
@@ -611,8 +487,8 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     named : bool
         Also run the seed's named starts (:func:`named_initial_conditions`).
     strategy : {"lookahead", "gradient"}
-        How both players turn the value function into commands: :class:`LookaheadPlay`
-        (default) or the costate feedback of :class:`JointOptimalPlay`.
+        How both players turn the value function into commands (see
+        :class:`JointOptimalPlay`); default the one-step look-ahead.
     lookahead_s : float
         Look-ahead time of the ``lookahead`` strategy (s).
     inside_play : {"value", "hit_time"}
@@ -737,7 +613,7 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
                      friction=mu if pursuer != "kinematic" else None),
         settings=dict(samples=int(samples), margin=margin, band=band if math.isfinite(band) else None,
                       seed=int(seed), dt_s=dt, strategy=strategy,
-                      time_dependent=bool(strategy == "lookahead" and _time_dependent(result)),
+                      time_dependent=_time_dependent(result),
                       inside_play=inside_play,
                       lookahead_s=lookahead_s if strategy == "lookahead" else None, horizon_s=horizon, mode=mode, tolerance_s=tolerance,
                       long_duration_s=long_duration),

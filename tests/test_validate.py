@@ -9,7 +9,7 @@ from games.pipeline import load_scenario_file, slipping_pursuer_overrides
 from games.simulate import players_for, simulate_game
 from games.two_cars import TwoCars
 from games.validate import (
-    LookaheadPlay,
+    JointOptimalPlay,
     game_from_result,
     make_pursuer,
     result_friction,
@@ -50,7 +50,7 @@ def test_lookahead_play_on_a_linear_value():
     # w2 sin(psi): at (0.5, 2, pi/2) the pursuer turns right (-1), the evader left (+1)
     grid = hjreach.Grid((-3.0, -3.0, 0.0), (3.0, 3.0, 2 * math.pi), (31, 31, 64), (False, False, True))
     X, _, P = grid.coordinates()
-    play = LookaheadPlay(GAME, grid, X - np.cos(P), lookahead_s=0.1)
+    play = JointOptimalPlay(GAME, grid, X - np.cos(P), lookahead_s=0.1)
     up, ue = play.controls([0.5, 2.0, math.pi / 2])
     assert (up[0], ue[0]) == (-1.0, 1.0)
     up, ue = play.controls([0.5, -2.0, 3 * math.pi / 2])       # the mirror image
@@ -58,21 +58,26 @@ def test_lookahead_play_on_a_linear_value():
     assert play.controls([10.0, 0.0, 0.0]) is None     # off the grid: fallbacks play
 
 
-def test_lookahead_uses_the_tube_at_the_remaining_time():
-    res = cylinder_result()
-    values = np.stack([res.value, res.value - 0.5, res.value - 1.0])
-    play = LookaheadPlay(GAME, res.grid, values, times=[0.0, 0.5, 1.0], lookahead_s=0.1)
-    pts = np.array([[2.0, 0.0, 0.0]])
-    assert play._value_at(pts, 0.0)[0] == pytest.approx(0.0, abs=1e-9)        # tau = 1: V - 1
-    assert play._value_at(pts, 0.25)[0] == pytest.approx(0.25, abs=1e-9)      # tau = 0.75
-    assert play._value_at(pts, 1.0)[0] == pytest.approx(0.0, abs=1e-9)        # past the horizon: last
+def test_play_uses_the_tube_at_the_remaining_time():
+    # V(., tau) = (1 - 2 tau) x - cos(psi): the pursuer's turn enters dV/dt as
+    # w1 ((1 - 2 tau) y - sin psi), which at (0.5, 2, pi/2) is -3 w1 at tau = 1 (turn left)
+    # and +0.6 w1 at tau = 0.1 (turn right)
+    grid = hjreach.Grid((-3.0, -3.0, 0.0), (3.0, 3.0, 2 * math.pi), (31, 31, 64), (False, False, True))
+    X, Y, P = grid.coordinates()
+    times = np.array([0.0, 0.5, 1.0])
+    values = np.stack([(1.0 - 2.0 * tau) * X - np.cos(P) for tau in times])
+    play = JointOptimalPlay(GAME, grid, values, lookahead_s=0.1, times=times)
+    s = [0.5, 2.0, math.pi / 2]
+    assert play.controls(s, 0.0)[0] == 1.0            # tau = 1
+    assert play.controls(s, 0.9)[0] == -1.0           # tau = 0.1
+    assert play.controls(s, 1.5)[0] == 1.0            # past the horizon: the value at the horizon
     with pytest.raises(ValueError, match="times"):
-        LookaheadPlay(GAME, res.grid, values, times=[0.0, 1.0, 0.5])
+        JointOptimalPlay(GAME, grid, values, times=[0.0, 1.0, 0.5])
 
 
 def test_head_on_capture_time_with_the_kinematic_pursuer():
     res = cylinder_result()
-    play = LookaheadPlay(GAME, res.grid, res.value)
+    play = JointOptimalPlay(GAME, res.grid, res.value)
     p, e = players_for(GAME)
     sim = simulate_game(p, e, play.pursuer, lambda t, pp, ep, pl: 0.0, (0, 0, 0), (2.0, 0.0, math.pi),
                         GAME.l, 3.0, 0.01)
