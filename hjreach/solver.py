@@ -281,7 +281,7 @@ class _Stepper:
     def to_game(self, flat, dtype=None):
         """A grid-shaped copy (game axis order) of a flat internal-order array."""
         arr = np.transpose(flat.reshape(self.internal_shape), self.inverse)
-        return np.ascontiguousarray(arr, dtype=dtype)
+        return np.array(arr, dtype=dtype, order="C", copy=True)  # never a view of a live buffer
 
     # ------------------------------------------------------------------ stages
     def _eps(self, flat):

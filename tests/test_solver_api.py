@@ -167,6 +167,8 @@ def test_result_file_contract_round_trip(tmp_path, small):
                       metadata={"game": "rotation", "parameters": {"rate": 1.0}})
     assert list(r.times) == [0.0, 0.25, 0.5]
     assert r.values.shape == (3,) + g.shape
+    np.testing.assert_array_equal(r.values[0], target)  # each slice is its own copy
+    assert np.abs(r.values[1] - r.values[2]).max() > 0
     np.testing.assert_array_equal(r.values[-1], r.value)
     path = r.save(tmp_path / "r.npz")
     with np.load(path) as f:
