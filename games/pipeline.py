@@ -32,7 +32,7 @@ name a preset or a game.  Angles may be written as strings with ``pi`` (``"2pi"`
     [grid]
     lo = [-1.5, -3.5, 0.0]
     hi = [6.0, 3.5, "2pi"]
-    shape = [39, 37, 32]           # or one integer for every axis
+    shape = [51, 49, 40]           # or one integer for every axis
     periodic = [false, false, true]
 
     [solver]
@@ -77,15 +77,17 @@ __all__ = [
 #: The built-in job of :func:`run_pipeline` (the seed's Fig. 6.16 case).
 #:
 #: Grid, domain and horizon are chosen for a run of about a minute on two cores including
-#: the first-run compilation: 39 x 37 x 32 nodes (spacing about 0.19 m and 0.2 rad) on
-#: ``[-1.5, 6] x [-3.5, 3.5] x [0, 2 pi)``, which holds the set (it spans about
-#: ``x in [-0.5, 4.8]``, ``|y| <= 2.5``) with room for outside samples; horizon 3 s, by which
-#: the tube has converged (its volume changes by about 0.1 % over a further second: with
-#: equal speeds an evader not caught within about 2.5 s is never caught).  WENO5 + TVD-RK3,
-#: the solver's default accuracy.  ``--grid``, ``--domain`` and ``--horizon`` scale it up.
+#: the first-run compilation (measured: 3 s of solving, 15 s of compiling, 30 s of
+#: validation): 51 x 49 x 40 nodes (spacing about 0.15 m and 0.16 rad, three cells per
+#: capture radius) on ``[-1.5, 6] x [-3.5, 3.5] x [0, 2 pi)``, which holds the set (it spans
+#: about ``x in [-0.5, 4.8]``, ``|y| <= 2.5``) with room for outside samples; horizon 3 s, by
+#: which the tube has converged (its volume changes by less than 0.1 % over the last
+#: 0.75 s: with equal speeds an evader not caught within about 2.5 s is never caught).
+#: WENO5 + TVD-RK3, the solver's default accuracy.  ``--grid``, ``--domain`` and
+#: ``--horizon`` scale it up; the validation's cost does not grow with the grid.
 RUN_DEFAULTS = dict(
     speed_mps=2.0, friction=0.3, v2=2.0, R2=2.0, l=0.48,
-    lo=(-1.5, -3.5, 0.0), hi=(6.0, 3.5, 2.0 * math.pi), shape=(39, 37, 32),
+    lo=(-1.5, -3.5, 0.0), hi=(6.0, 3.5, 2.0 * math.pi), shape=(51, 49, 40),
     horizon=3.0, scheme="weno5", time_integrator="rk3", cfl=0.75,
     pursuers=("kinematic", "slipping-esc", "slipping-track"), samples=100, margin=0.1, band=1.0,
     seed=0, mesh="set.stl",
