@@ -337,7 +337,7 @@ def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None,
     ncols = 2 if len(slices) > 1 else 1
     nrows = int(math.ceil(len(slices) / ncols))
     extra = 1 if surface else 0
-    fig = Figure(figsize=(4.2 * (ncols + 1.3 * extra), 3.9 * nrows))
+    fig = Figure(figsize=(4.2 * (ncols + 1.3 * extra), 3.9 * nrows), layout="constrained")
     gs = fig.add_gridspec(nrows, ncols + extra, width_ratios=[1.0] * ncols + [1.5] * extra)
     names, units = _names_units(result, state_names, units)
     for i, (at, plane) in enumerate(zip(slices, planes)):
@@ -374,7 +374,6 @@ def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None,
         vol = float(mesh.volume) if len(mesh.faces) else 0.0
         ax3.set_title(f"isosurface V = {level:g} (volume {vol:.4g})", fontsize=10)
     fig.suptitle(title if title is not None else _default_title(result))
-    fig.tight_layout()
     return _save(fig, path, dpi)
 
 
