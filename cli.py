@@ -240,13 +240,9 @@ def _fmt(v):
 
 
 def _json_default(obj):
-    import numpy as np
+    from hjreach.result import json_default
 
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return str(obj)
+    return json_default(obj)
 
 
 def _print_json(data):

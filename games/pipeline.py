@@ -58,6 +58,7 @@ from pathlib import Path
 import numpy as np
 
 import hjreach
+from hjreach.result import json_default as _json_default
 
 from . import _checks
 from .presets import GAMES, DomainClippingWarning, Scenario, get_preset, solve_scenario
@@ -481,13 +482,6 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
     )
     return summary
 
-
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return str(obj)
 
 
 def format_run_summary(summary: dict) -> str:

@@ -45,6 +45,7 @@ import scipy.io
 
 from .grid import Grid
 from .result import Result, ResultFileError, atomic_write
+from .result import json_default as _json_default
 
 __all__ = ["export_mat", "load_mat", "load_mat_result", "grid_struct", "PERIODIC_BDRY",
            "EXTRAPOLATE_BDRY"]
@@ -131,13 +132,6 @@ def export_mat(result: Result, path, *, all_times: bool = True) -> Path:
     return atomic_write(path, lambda fh: scipy.io.savemat(fh, contents, do_compression=True,
                                                           oned_as="column"), suffix=".mat.tmp")
 
-
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return str(obj)
 
 
 # --------------------------------------------------------------------------- reading

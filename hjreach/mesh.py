@@ -52,6 +52,7 @@ from skimage import measure
 
 from .grid import Grid
 from .result import Result, atomic_write
+from .result import json_default as _json_default
 
 __all__ = [
     "MESH_FORMATS", "CONTOUR_FORMATS", "ZeroSetSummary",
@@ -382,13 +383,6 @@ def write_contours(contours, path, *, properties=None) -> Path:
         data = json.dumps(_geojson(rings, props), default=_json_default).encode("utf-8")
     return atomic_write(path, lambda fh: fh.write(data))
 
-
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    return str(obj)
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ import numpy as np
 
 from .grid import Grid
 
-__all__ = ["Result", "ResultFileError", "atomic_write", "boundary_touch"]
+__all__ = ["Result", "ResultFileError", "atomic_write", "boundary_touch", "json_default"]
 
 REQUIRED_METADATA = ("game", "parameters", "scheme", "time_integrator", "cfl", "horizon", "steps",
                      "wall_time_s", "compile_time_s", "version")
@@ -109,7 +109,7 @@ class Result:
             "lo": np.array(self.grid.lo),
             "hi": np.array(self.grid.hi),
             "times": np.asarray(self.times, dtype=np.float64),
-            "metadata": np.array(json.dumps(self.metadata, default=_json_default)),
+            "metadata": np.array(json.dumps(self.metadata, default=json_default)),
         }
         for k, axis in enumerate(self.grid.axes):
             arrays[f"axis{k}"] = axis
@@ -158,7 +158,8 @@ class Result:
                    hit_time=contents.get("hit_time"), metadata=metadata)
 
 
-def _json_default(obj):
+def json_default(obj):
+    """``json.dumps`` fallback for numpy scalars and arrays (anything else becomes a string)."""
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, np.ndarray):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -406,7 +406,6 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     stepper.warm_up()
     compile_time = time.perf_counter() - t_compile
 
-    dtype = stepper.dtype
     V = stepper.to_internal(target)
     bufs = (np.empty_like(V), np.empty_like(V))
     obst = stepper.to_internal(obstacle) if obstacle is not None else V[:1]

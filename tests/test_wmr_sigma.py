@@ -1,7 +1,6 @@
 """Sigma-process regulation (seed section 3.1): the coordinates (3.4)-(3.11), the z3 = 0 start,
 and the regulation from [-2, -1, 0]."""
 
-import math
 
 import numpy as np
 import pytest

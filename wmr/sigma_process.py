@@ -122,7 +122,7 @@ def _abde(p):
 @njit(cache=True)
 def _z_and_rates(x, p):
     """z1..z6, z1'..z4', the forces and phi', v at state x (linear traction)."""
-    m, r, b, d = p[_M], p[_R], p[_B], p[_D]
+    m, b = p[_M], p[_B]
     A, Bc, Dc, E = _abde(p)
     x0, y0, phi, v, eta, om = x[0], x[1], x[2], x[3], x[4], x[5]
     v1 = v + b * om
