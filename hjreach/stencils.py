@@ -170,6 +170,10 @@ def one_sided(g, inv_dx, dx, scheme, eps_global):
 # Numba would wrap a negative int64 index around, and that check turns every vectorised
 # load and store into a gather or scatter; indices cast to unsigned (``_U``) skip it.
 _U = np.uint64
+# The helpers that take the value array itself are inlined into the stage kernel
+# (``inline="always"``): a call would increment and decrement the array's reference count,
+# an atomic operation on memory that every thread shares, at every line (measured: 2
+# threads used 70 % more CPU time than 1 for the same stage; now 15 %).
 # The loops that do the WENO5 arithmetic allow floating-point contraction (fused
 # multiply-add, ``fastmath={"contract"}``, nothing else): it changes results in the last bit
 # only, about 10 % faster.
@@ -315,7 +319,7 @@ def weno_pair(d0, d1, d2, d3, d4, d5, eps_global):
     return nl * (dr * inv), nr * (dl * inv)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def pad_line(v, base, n, periodic, w):
     """Copy the line ``v[base:base+n]`` into ``w[3:n+3]`` with three ghost values each side
     (periodic wrap, or the extrapolation of ``_ghost``)."""
@@ -399,7 +403,7 @@ def _stencil_lines(v, gbuf, base0, stride, i, n, periodic, m):
     return (gbuf, 0, m, 2 * m, 3 * m, 4 * m, 5 * m, 6 * m)
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy", fastmath={"contract"}, inline="always")
 def rows_weno(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, eps_global, left, lo, right, ro):
     """WENO5 left and right derivatives along an axis of stride ``stride`` for the ``m``
     nodes of one line (axis index ``i``; ``base0`` = flat offset of the line with index 0),
@@ -432,7 +436,7 @@ def rows_generic(v, gbuf, base0, stride, i, n, periodic, m, inv_dx, dx, scheme, 
         right[_U(ro + k)] = r
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy", fastmath={"contract"}, inline="always")
 def diff_row(v, gbuf, base0, stride, j, n, periodic, m, inv_dx, out, o):
     """``out[o + i] = (line(j + 1) - line(j)) / dx`` along an axis (lines as in ``fill_row``)."""
     if periodic or (0 <= j and j + 1 <= n - 1):
