@@ -56,13 +56,19 @@ from .codegen import load_generated_module, source_hash
 
 __all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION"]
 
-# Numba's OpenMP threading layer lets idle worker threads spin between parallel regions by
-# default.  A solve runs a few parallel regions per time step; on a machine whose cores are
-# shared with other work the spinning threads take the time the working ones need (a stage
-# on 2 busy cores measured 3 to 4 times slower).  Passive waiting costs nothing measurable
-# here, so it is the default unless the user has chosen otherwise.  It only takes effect if
-# set before numba starts its thread pool, i.e. when hjreach is imported first.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# Numba's OpenMP threading layer (GNU libgomp on Linux) decides how a worker thread waits
+# between parallel regions: spinning (``OMP_WAIT_POLICY=ACTIVE``), sleeping at once
+# (``PASSIVE``) or spinning ``GOMP_SPINCOUNT`` times and then sleeping (libgomp's default,
+# 300000).  A solve runs a few regions per time step, 5-15 ms apart.  Measured on a 2-core
+# virtual machine, Air3D 101^3 RK3 with 2 threads, ms per step: idle machine, passive
+# 22-24, spin count 50000 20-22.6, active 23-25; with two other busy processes, passive 44,
+# 30000 spins 42-43, 200000 spins 50, active 49-52.  A sleeping thread is slow to wake in
+# a virtual machine, an endlessly spinning one takes the time a busy machine's other work
+# needs; a bounded spin (about a millisecond) does well in both.  The user's own setting of
+# either variable wins.  It only takes effect if set before numba starts its thread pool,
+# i.e. when hjreach is imported first.
+if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
+    os.environ["GOMP_SPINCOUNT"] = "50000"
 
 KERNEL_VERSION = "3"
 
