@@ -25,7 +25,7 @@ from scipy.optimize import brentq
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from games.presets import solve_preset, subcell_volume  # noqa: E402
-from games.two_cars import swap_frame  # noqa: E402
+from games import two_cars  # noqa: E402
 
 
 def air3d_shape(n: int) -> tuple:
@@ -58,18 +58,12 @@ def mirror_error(value) -> float:
 
 
 def frame_agreement(pursuer, evader) -> dict:
-    """Sign agreement of a pursuer-frame result mapped into an evader-frame result."""
-    gp, ge = pursuer.grid, evader.grid
-    pts = np.stack([c.ravel() for c in gp.coordinates()], axis=1)
-    mapped = swap_frame(pts)
-    inside = np.all((mapped[:, :2] >= ge.lo[:2]) & (mapped[:, :2] <= ge.hi[:2]), axis=1)
-    vp = pursuer.value.ravel()[inside]
-    ve = ge.interpolate(evader.value, mapped[inside])
-    out = {}
-    for label, margin in (("all", 0.0), ("away_1dx", max(gp.spacing[:2]))):
-        away = np.abs(vp) > margin
-        out[label] = {"cells": int(away.sum()), "agree": float(np.mean(np.sign(vp[away]) == np.sign(ve[away])))}
-    return out
+    """Sign agreement of a pursuer-frame result mapped into an evader-frame result, on all
+    mapped nodes and on those more than one cell from the zero level."""
+    one_cell = max(pursuer.grid.spacing[:2])
+    return {label: {k: r[k] for k in ("cells", "agree")}
+            for label, r in (("all", two_cars.frame_agreement(pursuer, evader)),
+                             ("away_1dx", two_cars.frame_agreement(pursuer, evader, one_cell)))}
 
 
 def _mesh_volume(res) -> float:

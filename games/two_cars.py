@@ -58,7 +58,7 @@ from hjreach import targets as _targets
 
 from . import _checks
 
-__all__ = ["TwoCars", "hamiltonian", "partial_bounds", "swap_frame", "FRAMES"]
+__all__ = ["TwoCars", "hamiltonian", "partial_bounds", "swap_frame", "frame_agreement", "FRAMES"]
 
 FRAMES = ("pursuer", "evader")
 
@@ -109,6 +109,28 @@ def swap_frame(states) -> np.ndarray:
     x, y, psi = s[..., 0], s[..., 1], s[..., 2]
     c, sn = np.cos(psi), np.sin(psi)
     return np.stack([-x * c - y * sn, x * sn - y * c, np.mod(-psi, 2.0 * np.pi)], axis=-1)
+
+
+def frame_agreement(result, other, margin=0.0) -> dict:
+    """Sign agreement of two 3-D results of the same game solved in opposite frames.
+
+    Every node of ``result`` whose image under :func:`swap_frame` lies inside ``other``'s
+    (x, y) domain is compared with ``other``'s value interpolated there, counting only nodes
+    with ``|V| > margin`` in ``result`` (a margin of a cell or two leaves out the zero level,
+    where interpolation decides the sign).
+
+    Returns ``{"nodes": nodes of result, "mapped": nodes mapped inside other's domain,
+    "cells": nodes compared, "agree": share of them with the same sign of V}``.
+    """
+    g, go = result.grid, other.grid
+    pts = np.stack([c.ravel() for c in g.coordinates()], axis=1)
+    mapped = swap_frame(pts)
+    inside = np.all((mapped[:, :2] >= go.lo[:2]) & (mapped[:, :2] <= go.hi[:2]), axis=1)
+    v = result.value.ravel()[inside]
+    vo = go.interpolate(other.value, mapped[inside])
+    away = np.abs(v) > margin
+    agree = float(np.mean(np.sign(v[away]) == np.sign(vo[away]))) if away.any() else float("nan")
+    return {"nodes": int(len(pts)), "mapped": int(inside.sum()), "cells": int(away.sum()), "agree": agree}
 
 
 # --------------------------------------------------------------------------- game

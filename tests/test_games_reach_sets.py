@@ -11,7 +11,7 @@ import pytest
 
 from games.homicidal_chauffeur import isaacs_capture_region, polygon_area, whole_plane_threshold
 from games.presets import hc_sweep, reach_along, solve_preset, subcell_volume
-from games.two_cars import swap_frame
+from games.two_cars import frame_agreement
 
 
 def air3d_shape(n):
@@ -77,15 +77,9 @@ def test_two_frames_describe_the_same_game(air3d):
     pursuer = solve_preset("two-cars-fig6.3", shape=(31, 34, 30))
     assert pursuer.metadata["boundary_touch"] == []
     gp, ge = pursuer.grid, evader.grid
-    pts = np.stack([c.ravel() for c in gp.coordinates()], axis=1)
-    mapped = swap_frame(pts)
-    inside = np.all((mapped[:, :2] >= ge.lo[:2]) & (mapped[:, :2] <= ge.hi[:2]), axis=1)
-    vp = pursuer.value.ravel()[inside]
-    ve = ge.interpolate(evader.value, mapped[inside])
-    away = np.abs(vp) > max(gp.spacing[:2])
-    assert away.sum() > 0.3 * len(pts)
-    agreement = np.mean(np.sign(vp[away]) == np.sign(ve[away]))
-    assert agreement >= 0.99
+    r = frame_agreement(pursuer, evader, margin=max(gp.spacing[:2]))
+    assert r["cells"] > 0.3 * r["nodes"]
+    assert r["agree"] >= 0.99
     vol_p, vol_e = subcell_volume(gp, pursuer.value), subcell_volume(ge, evader.value)
     assert vol_p == pytest.approx(vol_e, rel=0.02)
 
