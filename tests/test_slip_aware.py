@@ -1,0 +1,196 @@
+"""Reduced model of the slipping pursuer (wmr.reduced) and the slip-aware games (games.slip_aware)."""
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+import hjreach
+from games.slip_aware import SlipAwareHomicidalChauffeur, SlipAwareTwoCars
+from games.slip_validate import default_grid, slice_at_yaw_rate, solve_slip_aware, validate_slip_aware
+from games.two_cars import TwoCars
+from wmr.equivalent import max_turn_rate
+from wmr.reduced import (ReducedModel, _random_sequence, check_prediction, identify, simulate_full)
+
+
+@pytest.fixture(scope="session")
+def model():
+    """The default case of `hjreach run`: 2 m/s on friction 0.3 (a second to identify)."""
+    return identify(2.0, 0.3)
+
+
+def _game(model):
+    return SlipAwareTwoCars(model.speed_mps, model.w_max_radps, model.lag_s, model.k_eta_m, model.d_omega_radps,
+                            model.d_eta_mps, model.d_speed_mps, v2=2.0, l=0.48, R2=2.0,
+                            robot=dict(speed_mps=2.0, friction=0.3))
+
+
+# --------------------------------------------------------------------------- identification
+
+
+def test_identified_model_is_physical(model):
+    w_eq = max_turn_rate(2.0, 0.3)
+    assert 0 < model.w_max_radps <= w_eq
+    assert model.w_max_radps == pytest.approx(model.fraction * w_eq)
+    # in a left turn the axle centre slides outwards (to the right): eta = -k w with k > 0
+    assert model.k_eta_m > 0
+    assert model.lag_s > 0 and model.d_omega_radps >= 0.01 and model.d_eta_mps >= 0.01
+
+
+def test_disturbance_bounds_hold_on_a_held_out_manoeuvre(model):
+    """The bounds were taken over the identification manoeuvres (random seeds 1, 2); a random
+    switching sequence never seen (seed 7) must stay within them."""
+    seq = _random_sequence(model.w_max_radps, 6.0, 7)
+    rec = simulate_full(2.0, 0.3, model.w_max_radps, model.lag_s, seq, 6.0)
+    m = rec[:, 0] >= 0.05
+    w = rec[m, 9]
+    assert np.max(np.abs(rec[m, 6] - w)) <= model.d_omega_radps
+    assert np.max(np.abs(rec[m, 5] + model.k_eta_m * w)) <= model.d_eta_mps
+    assert np.max(np.abs(rec[m, 4] - 2.0)) <= model.d_speed_mps
+    # the prefilter never leaves its bound
+    assert np.max(np.abs(rec[:, 9])) <= model.w_max_radps * (1 + 1e-12)
+
+
+def test_reduced_path_predicts_the_full_model(model):
+    """Held-out manoeuvre: the nominal reduced path stays within the error the disturbance
+    bounds allow, and within 0.1 m over 5 s (the figure stated in wmr.reduced)."""
+    c = check_prediction(model, seed=7, duration_s=5.0)
+    assert c["within_bound"]
+    assert c["max_position_error_m"] < 0.1
+    # and it is a real test: the kinematic car of the dissertation (instant turns, no slip)
+    # drifts much further from the robot on the same commands
+    from wmr.reduced import LaggedKinematicCar
+    fast = ReducedModel(**{**model.to_dict(), "lag_s": 1e-4, "k_eta_m": 0.0})
+    car = LaggedKinematicCar(fast)
+    seq = _random_sequence(model.w_max_radps, 5.0, 7)
+    full = simulate_full(2.0, 0.3, model.w_max_radps, model.lag_s, seq, 5.0)
+    car.reset((0.0, 0.0, 0.0))
+    t_next = [s[0] for s in seq] + [5.0]
+    err = 0.0
+    j = 0
+    for k in range(len(full) - 1):
+        t = k * 1e-3
+        while j + 1 < len(seq) and t + 1e-12 >= t_next[j + 1]:
+            j += 1
+        car.step(1e-3, seq[j][1] / model.w_max_radps)
+        err = max(err, float(np.hypot(*(car.pose()[:2] - full[k + 1, 1:3]))))
+    assert err > 2 * c["max_position_error_m"]
+
+
+def test_identify_refuses_bad_input():
+    with pytest.raises(ValueError, match="mu"):
+        identify(2.0, -0.3)
+    with pytest.raises(ValueError, match="fraction"):
+        identify(2.0, 0.3, fractions=(1.5,))
+
+
+# --------------------------------------------------------------------------- Hamiltonians
+
+
+def _brute_cars(game, x, p):
+    wcs = np.linspace(-1, 1, 5)
+    w2s = np.linspace(-1, 1, 5)
+    dist = list(itertools.product(*(np.linspace(-b, b, 3) for b in (game.d_omega, game.d_eta, game.d_speed))))
+    best = math.inf
+    for wc in wcs:
+        worst = -math.inf
+        for w2 in w2s:
+            for d in dist:
+                f = game.dynamics(x, np.array([wc]), np.array([w2]), disturbance=d)
+                worst = max(worst, float(p @ f))
+        best = min(best, worst)
+    return best
+
+
+def _brute_hc(game, x, p):
+    best = math.inf
+    heads = np.linspace(0, 2 * np.pi, 721)
+    dist = list(itertools.product(*(np.linspace(-b, b, 3) for b in (game.d_omega, game.d_eta, game.d_speed))))
+    for wc in np.linspace(-1, 1, 5):
+        worst = -math.inf
+        for d in dist:
+            f = game.dynamics(x, np.array([wc]), heads[:, None], disturbance=d)
+            worst = max(worst, float(np.max(f @ p)))
+        best = min(best, worst)
+    return best
+
+
+def test_cars_hamiltonian_is_the_max_min(model):
+    game = _game(model)
+    rng = np.random.default_rng(3)
+    for _ in range(25):
+        x = np.array([rng.uniform(-2, 5), rng.uniform(-3, 3), rng.uniform(0, 2 * np.pi),
+                      rng.uniform(-game.w1_max, game.w1_max)])
+        p = rng.normal(size=4)
+        assert game.hamiltonian_at(x, p) == pytest.approx(_brute_cars(game, x, p), abs=1e-9)
+        # the dissipation bound covers |dH/dp_i| (finite differences)
+        b = game.partial_bounds_at(x, p, p)
+        for i in range(4):
+            e = np.zeros(4)
+            e[i] = 1e-6
+            slope = (game.hamiltonian_at(x, p + e) - game.hamiltonian_at(x, p - e)) / 2e-6
+            assert abs(slope) <= b[i] + 1e-6
+
+
+def test_hc_hamiltonian_is_the_max_min(model):
+    game = SlipAwareHomicidalChauffeur(model.speed_mps, model.w_max_radps, model.lag_s, model.k_eta_m,
+                                       model.d_omega_radps, model.d_eta_mps, model.d_speed_mps, v2=1.5, l=0.24)
+    rng = np.random.default_rng(4)
+    for _ in range(15):
+        x = np.array([rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-game.w1_max, game.w1_max)])
+        p = rng.normal(size=3)
+        # the evader's heading is sampled every half degree: the max is reached to 4e-5 relative
+        assert game.hamiltonian_at(x, p) == pytest.approx(_brute_hc(game, x, p), rel=1e-4, abs=1e-6)
+
+
+def test_game_frames_round_trip(model):
+    game = _game(model)
+    s = np.array([1.2, -0.7, 2.5, 0.3])
+    p, e, w = game.from_game(s, (0.4, -1.0, 0.9))
+    assert np.allclose(game.to_game(p, e, w), s)
+    hc = SlipAwareHomicidalChauffeur(2.0, 1.0, 0.2, 0.1, 0.05, 0.05, 0.01, v2=1.5, l=0.24)
+    p, e, w = hc.from_game(np.array([0.5, 1.5, -0.2]), (1.0, 2.0, 0.3))
+    assert np.allclose(hc.to_game(p, e, w), [0.5, 1.5, -0.2])
+
+
+# --------------------------------------------------------------------------- sets
+
+
+@pytest.fixture(scope="session")
+def small_sets(model):
+    """A 4-D slip-aware tube and the 3-D kinematic-equivalent tube on the same (x, y, psi) grid."""
+    game = _game(model)
+    grid = default_grid(game, (23, 21, 18, 7))
+    res4 = solve_slip_aware(game, grid, 2.0)
+    kin = TwoCars(2.0, 2.0, 0.48, w1_max=max_turn_rate(2.0, 0.3), R2=2.0)
+    g3 = hjreach.Grid(grid.lo[:3], grid.hi[:3], grid.shape[:3], grid.periodic[:3])
+    res3 = hjreach.solve(g3, kin, kin.target(g3), 2.0)
+    return game, res4, res3
+
+
+def test_slip_aware_set_lies_inside_the_kinematic_set(small_sets):
+    """The slipping robot can only do less than the equivalent kinematic car: no state of the
+    4-D set (any w slice) lies outside the 3-D kinematic set by more than a cell."""
+    game, res4, res3 = small_sets
+    h = max(res3.grid.spacing[:2])
+    v4 = np.asarray(res4.value)
+    v3 = np.asarray(res3.value)[..., None]
+    assert np.count_nonzero(v4 < 0) > 0
+    assert not np.any((v4 < -h) & (v3 > h))
+    # and the set is strictly smaller on the slice of a robot driving straight
+    _, s0, _ = slice_at_yaw_rate(res4, 0.0)
+    assert np.count_nonzero(s0 <= 0) < np.count_nonzero(res3.value <= 0)
+
+
+def test_slipping_robot_captures_from_well_inside(small_sets):
+    game, res4, _ = small_sets
+    rep = validate_slip_aware(res4, game, "slipping-lag", samples=4, margin=0.3, band=0.5, seed=1,
+                              sides=("inside",))
+    assert rep["inside"]["samples"] == 4
+    assert rep["inside"]["agree"] == 4
+
+
+def test_slice_refuses_a_yaw_rate_off_the_nodes(small_sets):
+    _, res4, _ = small_sets
+    with pytest.raises(ValueError, match="not a node"):
+        slice_at_yaw_rate(res4, 0.123)
