@@ -299,7 +299,9 @@ def _add_solve(subparsers):
         "solve", help="compute the reach set of a preset, a game or a scenario file",
         description="Compute the backward reachable tube (or set) of a preset, of a game with "
                     f"its default problem, or of a TOML scenario file. Presets: {', '.join(PRESETS)}. "
-                    f"Games: {', '.join(GAMES)}. Options override the preset or file.")
+                    f"Games: {', '.join(GAMES)}. Options override the preset or file. Slip-aware games "
+                    "(the slipping robot's reduced model as the pursuer, by --pursuer-speed V --friction MU): "
+                    "two-cars-slip (x, y, psi, w), homicidal-chauffeur-slip (x, y, w).")
     p.add_argument("name", nargs="?", help="preset or game name (see `hjreach presets`)")
     p.add_argument("--scenario", metavar="FILE.toml", help="a whole problem in a TOML file "
                    "(format: games/scenarios/example.toml)")
@@ -390,10 +392,91 @@ def scenario_from_args(args):
     return scenario, model, cfl
 
 
+def _cmd_solve_slip(args) -> int:
+    """``solve two-cars-slip|homicidal-chauffeur-slip --pursuer-speed V --friction MU``."""
+    import hjreach
+    from games.slip_pipeline import SLIP_GAMES, make_slip_game
+    from games.slip_validate import default_grid, solve_slip_aware
+
+    d = SLIP_GAMES[args.name]
+    if args.scenario is not None:
+        raise UsageError(f"--scenario does not apply to {args.name}")
+    if args.pursuer_speed is None or args.friction is None:
+        raise UsageError(f"{args.name} needs --pursuer-speed V and --friction MU (the slipping robot)")
+    for dest in ("v1", "R", "R1", "w1_max", "w2_max", "frame"):
+        if getattr(args, dest, None) is not None:
+            raise UsageError(f"--{dest.replace('_', '-')} does not apply to {args.name} (the pursuer is the "
+                             "slipping robot: give --pursuer-speed and --friction; the evader: --v2, --R2, --l)")
+    if getattr(args, "mode", None) == "brs":
+        raise UsageError(f"{args.name} is solved as a tube (--tube)")
+    out = check_output_path(args.out, ".npz")
+    n = 4 if args.name == "two-cars-slip" else 3
+    shape = d["shape"] if args.grid is None else (tuple(args.grid) * n if len(args.grid) == 1 else tuple(args.grid))
+    if len(shape) != n:
+        raise UsageError(f"--grid needs {n} numbers for {args.name} (the last is the yaw-rate axis), got {shape}")
+    if shape[-1] % 2 == 0:
+        raise UsageError(f"--grid: the yaw-rate axis needs an odd number of points (w = 0 a node), got {shape[-1]}")
+    lo, hi = d["lo"], d["hi"]
+    if args.domain is not None:
+        lo, hi = args.domain
+        if len(lo) not in (n - 1, n):
+            raise UsageError(f"--domain needs {n - 1} axes for {args.name} (the yaw-rate axis is "
+                             "[-w_max, w_max]), got {len(lo)}")
+    horizon = d["horizon"] if args.horizon is None else args.horizon
+    try:
+        game = make_slip_game(args.name, args.pursuer_speed, args.friction, v2=args.v2, R2=args.R2, l=args.l)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    kw = {}
+    if args.scheme is not None:
+        kw["scheme"] = args.scheme
+    if args.rk is not None:
+        kw["time_integrator"] = f"rk{args.rk}"
+    if args.cfl is not None:
+        kw["cfl"] = args.cfl
+    if args.float32:
+        kw["dtype"] = "float32"
+    settings = hjreach.SolverSettings(**kw)
+    grid = default_grid(game, shape, lo, hi)
+    grid.check_memory(settings.dtype)
+    if args.times is not None:
+        bad = [t for t in args.times if not 0 < t <= horizon]
+        if bad:
+            raise UsageError(f"--times must lie in (0, horizon={horizon:g}], got {bad}")
+    progress, close = _progress_bar(args.quiet)
+    try:
+        result = solve_slip_aware(game, grid, horizon, settings=settings, times=args.times,
+                                  keep="all" if args.times else "last", progress=progress)
+    finally:
+        close()
+    result.metadata["reduced_model"] = {k: v for k, v in game.reduced_model().to_dict().items() if k != "observed"}
+    path = result.save(out)
+    meta = result.metadata
+    summary = {"game": args.name, "parameters": meta["parameters"], "grid": list(grid.shape), "lo": list(grid.lo),
+               "hi": list(grid.hi), "horizon_s": horizon, "mode": "brt", "scheme": settings.scheme,
+               "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
+               "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
+               "volume": result.volume(), "boundary_touch": meta["boundary_touch"], "out": str(path)}
+    if args.json:
+        _print_json(summary)
+        return 0
+    params = ", ".join(f"{k}={_fmt(v)}" for k, v in meta["parameters"].items())
+    print(f"{args.name} ({params})")
+    print(f"  grid {'x'.join(map(str, grid.shape))}, tube to {horizon:g} s, {settings.scheme} + "
+          f"{settings.time_integrator}: {meta['steps']} steps in {meta['wall_time_s']:.2f} s "
+          f"(compile {meta['compile_time_s']:.2f} s)")
+    print(f"  volume of the set: {summary['volume']:.6g}")
+    print(f"  wrote {path}")
+    return 0
+
+
 def _cmd_solve(args) -> int:
     from games.pipeline import run_scenario
     from games.presets import DomainClippingWarning
+    from games.slip_pipeline import SLIP_GAMES
 
+    if args.name in SLIP_GAMES:
+        return _cmd_solve_slip(args)
     scenario, model, cfl = scenario_from_args(args)
     out = check_output_path(args.out, ".npz")
     settings = scenario.settings(**({"cfl": cfl} if cfl is not None else {}),
@@ -475,6 +558,8 @@ def _cmd_presets(args) -> int:
 
 def _add_run(subparsers):
     from games.pipeline import RUN_DEFAULTS
+    from games.slip_pipeline import SLIP_PURSUERS_RUN, SLIP_SHAPE
+    from games.slip_validate import SLIP_PURSUERS
     from games.validate import PURSUERS
 
     d = RUN_DEFAULTS
@@ -484,7 +569,9 @@ def _add_run(subparsers):
                     "compute the two-cars reach tube against the evader (v2 = 2 m/s, R2 = 2 m, "
                     "capture radius 0.48 m), save it, export its isosurface mesh, draw the figures "
                     "and validate the set by closed-loop simulation with the kinematic and the "
-                    "slipping pursuer. Defaults: grid " + "x".join(map(str, d["shape"])) +
+                    "slipping pursuer; then the same for the slip-aware set (the robot's yaw rate as a "
+                    "4th state, its slip as a bounded disturbance), validated by the slipping robot. "
+                    "Defaults: grid " + "x".join(map(str, d["shape"])) +
                     f", horizon {d['horizon']:g} s, {d['scheme']} + {d['time_integrator']} "
                     "(about a minute on two cores); --grid, --domain and --horizon scale it up.")
     p.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
@@ -504,6 +591,12 @@ def _add_run(subparsers):
     v.add_argument("--seed", type=count("--seed", 0), help="random seed (default 0)")
     p.add_argument("--mesh", metavar="NAME", help=f"mesh file name in DIR: .stl, .ply, .obj or .glb "
                    f"(default {d['mesh']})")
+    sl = p.add_argument_group("slip-aware set (the robot's reduced model: yaw rate as a 4th state)")
+    sl.add_argument("--slip-grid", type=parse_shape, metavar="NX,NY,NPSI,NW",
+                    help="its grid (default " + ",".join(map(str, SLIP_SHAPE)) + "; NW odd)")
+    sl.add_argument("--slip-pursuers", type=parse_list("--slip-pursuers", SLIP_PURSUERS),
+                    help="its validation pursuers (default " + ",".join(SLIP_PURSUERS_RUN) + ")")
+    sl.add_argument("--no-slip-aware", action="store_true", help="skip the slip-aware set")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_run)
@@ -524,6 +617,11 @@ def _cmd_run(args) -> int:
     if args.domain is not None:
         options["lo"], options["hi"] = args.domain
     scenario, model = default_run_scenario(**options)        # validates before any work
+    slip_shape = None
+    if args.slip_grid is not None:
+        slip_shape = tuple(args.slip_grid) * 4 if len(args.slip_grid) == 1 else tuple(args.slip_grid)
+        if len(slip_shape) != 4 or slip_shape[-1] % 2 == 0:
+            raise UsageError(f"--slip-grid needs 4 numbers NX,NY,NPSI,NW with NW odd, got {args.slip_grid}")
     settings = scenario.settings(**({"cfl": args.cfl} if args.cfl is not None else {}))
     scenario.grid.check_memory(settings.dtype)
     progress, close = _progress_bar(args.quiet)
@@ -545,7 +643,9 @@ def _cmd_run(args) -> int:
         summary = run_pipeline(out, scenario=scenario, pursuer_model=model, cfl=args.cfl,
                                pursuers=args.pursuers, samples=args.samples, margin=args.margin,
                                band=args.band, seed=args.seed, mesh=mesh, progress=progress,
-                               validation_progress=validation_progress, log=log)
+                               validation_progress=validation_progress, log=log,
+                               slip_aware=not args.no_slip_aware, slip_shape=slip_shape,
+                               slip_pursuers=args.slip_pursuers)
     finally:
         close()
         for c in bars:

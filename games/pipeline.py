@@ -351,7 +351,8 @@ def default_run_scenario(*, speed_mps=None, friction=None, v2=None, R2=None, l=N
 
 def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=None, pursuers=None,
                  samples=None, margin=None, band=None, seed=None, mesh=None, progress=None,
-                 validation_progress=None, log=None, **scenario_options) -> dict:
+                 validation_progress=None, log=None, slip_aware=True, slip_shape=None, slip_pursuers=None,
+                 **scenario_options) -> dict:
     """The main job: solve, save, mesh, plot and validate (the seed's Fig. 6.16 by default).
 
     Parameters
@@ -377,6 +378,13 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
     validation_progress : callable(kind) -> callable(done, total) or None, optional
     log : callable(str), optional
         Called with a line at each stage.
+    slip_aware : bool
+        Also compute and validate the slip-aware set (:mod:`games.slip_pipeline`; needs the
+        slipping robot behind the pursuer): ``slip-aware.npz`` and ``sets.png``.
+    slip_shape : tuple of 4 ints, optional
+        Its grid (default :data:`games.slip_pipeline.SLIP_SHAPE`).
+    slip_pursuers : sequence of str, optional
+        Its validation pursuers (default :data:`games.slip_pipeline.SLIP_PURSUERS_RUN`).
 
     Returns
     -------
@@ -454,7 +462,28 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
         files[f"validation_figure {kind}"] = str(plot_validation(rep, out / f"validation-{kind}.png"))
         say(f"validated with the {kind} pursuer in {rep.data['wall_time_s']:.1f} s")
     timings["validation"] = time.perf_counter() - t0
-    validation = {"result": files["result"], "pursuers": {k: r.to_dict() for k, r in reports.items()}}
+    sets = {"kinematic-equivalent": {"result": files["result"],
+                                     "pursuers": {k: r.to_dict() for k, r in reports.items()}}}
+    slip = None
+    if slip_aware and pursuer_model is not None:
+        from .slip_pipeline import SLIP_PURSUERS_RUN, run_slip_aware
+
+        t0 = time.perf_counter()
+        slip = run_slip_aware(out, kin_result=result, speed_mps=pursuer_model["speed_mps"],
+                              friction=pursuer_model["friction"], v2=game.v2, R2=game.R2, l=game.l,
+                              lo=scenario.lo, hi=scenario.hi, horizon=T, shape=slip_shape, settings=settings,
+                              pursuers=tuple(slip_pursuers or SLIP_PURSUERS_RUN), samples=samples,
+                              margin=margin, band=band, seed=seed, progress=progress,
+                              validation_progress=validation_progress, log=say)
+        timings["slip_aware"] = time.perf_counter() - t0
+        files["slip-aware result"] = slip["result"]
+        files["sets figure"] = slip["figure"]
+        sets["slip-aware"] = {"result": slip["result"], "model": slip["model"], "pursuers": slip["reports"]}
+        say(f"kinematic-equivalent set volume {volume:.4g}, slip-aware set (w = 0) {slip['slice_volume']:.4g}, "
+            f"ratio {slip['ratio']:.3f}")
+    elif slip_aware:
+        say("slip-aware set skipped: the pursuer is not derived from the slipping robot")
+    validation = {"result": files["result"], "sets": sets}
     vpath = out / "validation.json"
     data = json.dumps(validation, indent=2, default=_json_default).encode("utf-8")
     files["validation"] = str(hjreach.atomic_write(vpath, lambda fh: fh.write(data), suffix=".json.tmp"))
@@ -475,6 +504,13 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
                             outside={x: r.outside[x] for x in ("samples", "agree", "rate")})
                     for k, r in reports.items()},
         validation_table=format_validation_table(reports),
+        slip_aware=None if slip is None else dict(
+            model=slip["model"], solve=slip["solve"], volume=slip["volume"], slice_volume=slip["slice_volume"],
+            kinematic_volume=slip["kinematic_volume"], ratio=slip["ratio"], timings_s=slip["timings_s"],
+            validation={k: dict(inside={x: r["inside"][x] for x in ("samples", "agree", "rate")},
+                                outside={x: r["outside"][x] for x in ("samples", "agree", "rate")})
+                        for k, r in slip["reports"].items()},
+            validation_table=format_validation_table(slip["reports"])),
         named=reports[pursuers[0]].data.get("named", []),
         named_by_pursuer={k: r.data.get("named", []) for k, r in reports.items()},
         files=files,
@@ -517,11 +553,26 @@ def format_run_summary(summary: dict) -> str:
             o = row["optimal"]
             res = f"capture at {o['capture_time_s']:.2f} s" if o["captured"] else f"escape (closest {o['min_distance_m']:.2f} m)"
             lines.append(f"  {kind:<15} {row['name']}: {v}, optimal play: {res} (seed: {row['seed_outcome']})")
+    sa = summary.get("slip_aware")
+    if sa:
+        m, so = sa["model"], sa["solve"]
+        lines.append(f"slip-aware set (reduced model of the robot: yaw-rate prefilter, lag {m['lag_s']:g} s, "
+                     f"w_max {m['w_max_radps']:.3f} rad/s = {m['fraction']:g} v/R; disturbances D_w "
+                     f"{m['d_omega_radps']:.3f} rad/s, D_eta {m['d_eta_mps']:.3f} m/s, D_v {m['d_speed_mps']:.3f} m/s):")
+        lines.append(f"  grid {'x'.join(map(str, so['shape']))} (x, y, psi, w): {so['steps']} steps in "
+                     f"{so['wall_time_s']:.1f} s (compile {so['compile_time_s']:.1f} s); change over the last "
+                     f"interval {100 * so['volume_change_last_interval']:+.2f} %")
+        lines.append(f"  volume (robot driving straight, w = 0): {sa['slice_volume']:.4g} m^2 rad vs kinematic "
+                     f"equivalent {sa['kinematic_volume']:.4g}: ratio {sa['ratio']:.3f}")
+        lines.append("  validation on the slice w = 0:")
+        lines.extend("    " + line for line in sa["validation_table"].splitlines())
     lines.append("files:")
     width = max(len(k) for k in summary["files"])
     for key, path in summary["files"].items():
         lines.append(f"  {key.replace('_', ' '):<{width}}  {path}")
     t = summary["timings_s"]
     lines.append(f"time: solve {t['solve']:.1f} s, mesh and figures {t['mesh_and_figures']:.1f} s, "
-                 f"validation {t['validation']:.1f} s, total {t['total']:.1f} s")
+                 f"validation {t['validation']:.1f} s"
+                 + (f", slip-aware set {t['slip_aware']:.1f} s" if "slip_aware" in t else "")
+                 + f", total {t['total']:.1f} s")
     return "\n".join(lines)

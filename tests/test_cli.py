@@ -68,7 +68,7 @@ def run_small(work):
     """``hjreach run`` (the Fig. 6.16 job) on a small grid, kinematic validation."""
     out = work / "run"
     proc = hj("run", "--out", out, "--grid", "25,23,20", "--samples", "40", "--pursuers", "kinematic",
-              "--quiet")
+              "--slip-grid", "23,21,18,7", "--slip-pursuers", "slipping-lag", "--quiet", timeout=900)
     return out, proc.stdout
 
 
@@ -107,7 +107,7 @@ def test_run_writes_every_file_and_validates(run_small):
                   "kinematic", "validation.json", "set.stl"):
         assert words in text, words
     val = json.loads((out / "validation.json").read_text())
-    kin = val["pursuers"]["kinematic"]
+    kin = val["sets"]["kinematic-equivalent"]["pursuers"]["kinematic"]
     for side in ("inside", "outside"):
         assert kin[side]["samples"] == 40
         assert kin[side]["rate"] >= 0.95, (side, kin[side])
@@ -118,6 +118,38 @@ def test_run_writes_every_file_and_validates(run_small):
     # head on at 3 m, closing at 4 m/s: capture when 0.48 m apart
     assert named["e0=[3,0,pi]"]["optimal"]["capture_time_s"] == pytest.approx((3 - 0.48) / 4, abs=0.02)
     assert named["e0=[5,0,pi]"]["value"] is not None
+
+
+def test_run_computes_and_validates_the_slip_aware_set(run_small):
+    out, text = run_small
+    for name in ("slip-aware.npz", "sets.png"):
+        assert (out / name).is_file(), name
+    val = json.loads((out / "validation.json").read_text())
+    assert set(val["sets"]) == {"kinematic-equivalent", "slip-aware"}
+    rep = val["sets"]["slip-aware"]["pursuers"]["slipping-lag"]
+    assert rep["settings"]["yaw_rate_slice"] == 0.0
+    for side in ("inside", "outside"):
+        assert rep[side]["samples"] == 40
+    # well inside the coarse 4-D set the slipping robot captures
+    assert rep["inside"]["rate"] >= 0.9
+    res = hjreach.Result.load(out / "slip-aware.npz")
+    assert res.grid.shape == (23, 21, 18, 7)
+    assert res.metadata["game"] == "two-cars-slip"
+    for words in ("slip-aware set", "ratio", "slipping-lag"):
+        assert words in text, words
+
+
+def test_solve_takes_the_slip_aware_game_by_name(tmp_path):
+    out = tmp_path / "hc-slip.npz"
+    proc = hj("solve", "homicidal-chauffeur-slip", "--pursuer-speed", "2", "--friction", "0.3",
+              "--grid", "31,31,7", "--horizon", "0.3", "--out", out, "--quiet", "--json")
+    summary = json.loads(proc.stdout)
+    assert summary["game"] == "homicidal-chauffeur-slip" and summary["grid"] == [31, 31, 7]
+    res = hjreach.Result.load(out)
+    assert res.metadata["parameters"]["friction"] == 0.3
+    assert_usage_error(hj("solve", "two-cars-slip", "--out", tmp_path / "x.npz", check=False), "--pursuer-speed")
+    assert_usage_error(hj("solve", "two-cars-slip", "--pursuer-speed", "2", "--friction", "0.3", "--grid",
+                          "21,21,16,6", "--out", tmp_path / "x.npz", check=False), "odd")
 
 
 def test_run_refuses_bad_input_before_work(tmp_path):

@@ -1,0 +1,257 @@
+"""Benchmarks and tables of the slip-aware games (:mod:`games.slip_aware`).
+
+Subcommands (each prints a table and, with ``--json PATH``, writes its numbers):
+
+``solve``
+    One 4-D two-cars solve at the ``hjreach run`` case (2 m/s, friction 0.3, evader 2 m/s
+    radius 2 m, l = 0.48 m): grid, steps, wall time (compilation excluded: a warm-up solve on a
+    tiny grid of the same kernel runs first), ns per grid point per RK stage, peak resident memory.
+``refine``
+    ``solve`` at two grids in fresh processes (peak memory per grid) and the volume of the 4-D set
+    and of its ``w = 0`` slice at each: the refinement check.
+``table``
+    Two cars at speeds 1, 2, 3 m/s on friction 0.1 and 0.3: the reduced model, the volumes of the
+    kinematic-equivalent set and of the slip-aware set (``w = 0`` slice) and their ratio, and the
+    validation of both by the slipping robot (100 samples per side, margin 0.1).
+``friction``
+    The dissertation's section 6.6 claim: at 2 m/s, slip-aware set volume at friction 0.1, 0.3, 1, 3
+    against the kinematic-equivalent set at the same friction.
+``hc``
+    The slip-aware Homicidal Chauffeur at the dissertation's Fig. 6.15 case (v1 = 2, friction 0.3,
+    v2 = 1.5, l = 0.24) and its whole-plane case of section 6.5 (v1 = 1, friction 0.3, v2 = 0.5,
+    l = 0.24), validated by the slipping robot.
+
+The machine these numbers come from is shared: times are only comparable within one run.
+Run as ``python -m bench.slip_aware SUBCOMMAND [options]``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+import hjreach
+
+__all__ = ["main"]
+
+
+def _peak_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _rk_stages(settings):
+    return int(settings.time_integrator[-1])
+
+
+def _two_cars(speed, friction, v2=2.0, R2=2.0, l=0.48):
+    from games.slip_aware import SlipAwareTwoCars
+
+    return SlipAwareTwoCars.from_robot(speed, friction, v2=v2, l=l, R2=R2)
+
+
+def _kinematic(speed, friction, v2=2.0, R2=2.0, l=0.48):
+    from games.two_cars import TwoCars
+    from wmr.equivalent import max_turn_rate
+
+    return TwoCars(speed, v2, l, w1_max=max_turn_rate(speed, friction), R2=R2)
+
+
+def cmd_solve(args):
+    from games.slip_validate import default_grid, slice_at_yaw_rate, solve_slip_aware
+
+    game = _two_cars(args.speed, args.friction)
+    settings = hjreach.SolverSettings()
+    t0 = time.perf_counter()
+    solve_slip_aware(game, default_grid(game, (9, 9, 8, 7)), 0.05, settings=settings)
+    warm = time.perf_counter() - t0
+    grid = default_grid(game, tuple(args.shape))
+    res = solve_slip_aware(game, grid, args.horizon, settings=settings, times=[args.horizon - 1.0, args.horizon],
+                           keep="all")
+    meta = res.metadata
+    steps = int(meta["steps"])
+    n = int(np.prod(grid.shape))
+    ns = meta["wall_time_s"] / (n * steps * _rk_stages(settings)) * 1e9
+    _, s0, _ = slice_at_yaw_rate(res, 0.0)
+    cell3 = float(np.prod(grid.spacing[:3]))
+    before = np.count_nonzero(np.asarray(res.values[-2]) <= 0)
+    after = np.count_nonzero(np.asarray(res.values[-1]) <= 0)
+    out = dict(shape=list(grid.shape), points=n, steps=steps, wall_time_s=meta["wall_time_s"],
+               warmup_s=warm, ns_per_point_stage=ns, peak_rss_mb=_peak_mb(), volume_4d=res.volume(),
+               slice_w0_volume=float(np.count_nonzero(s0 <= 0)) * cell3,
+               growth_last_second=(after - before) / max(before, 1), horizon_s=args.horizon,
+               threads=__import__("numba").get_num_threads())
+    print(json.dumps(out))
+    return out
+
+
+def cmd_refine(args):
+    rows = []
+    for shape in (args.coarse, args.fine):
+        cmd = [sys.executable, "-m", "bench.slip_aware", "solve", "--shape", *map(str, shape),
+               "--horizon", str(args.horizon)]
+        p = subprocess.run(cmd, capture_output=True, text=True, check=True)
+        rows.append(json.loads(p.stdout.strip().splitlines()[-1]))
+    print("| grid | points | steps | solve (s) | ns/point/stage | peak RSS (MB) | 4-D volume | w=0 slice volume |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {'x'.join(map(str, r['shape']))} | {r['points']} | {r['steps']} | {r['wall_time_s']:.1f} | "
+              f"{r['ns_per_point_stage']:.1f} | {r['peak_rss_mb']:.0f} | {r['volume_4d']:.3f} | "
+              f"{r['slice_w0_volume']:.3f} |")
+    a, b = rows
+    print(f"relative change coarse -> fine: 4-D volume {(b['volume_4d'] - a['volume_4d']) / b['volume_4d']:+.2%}, "
+          f"w=0 slice {(b['slice_w0_volume'] - a['slice_w0_volume']) / b['slice_w0_volume']:+.2%}")
+    return rows
+
+
+def _kin_solve(game, grid3, horizon):
+    return hjreach.solve(grid3, game, game.target(grid3), horizon)
+
+
+def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed=0):
+    from games.slip_validate import default_grid, slice_at_yaw_rate, solve_slip_aware, validate_slip_aware
+    from games.validate import validate_result
+
+    game = _two_cars(speed, friction)
+    m = game.reduced_model()
+    grid = default_grid(game, shape)
+    t0 = time.perf_counter()
+    res = solve_slip_aware(game, grid, horizon)
+    t4 = time.perf_counter() - t0
+    _, s0, _ = slice_at_yaw_rate(res, 0.0)
+    kin = _kinematic(speed, friction)
+    g3 = hjreach.Grid(grid.lo[:3], grid.hi[:3], grid.shape[:3], grid.periodic[:3])
+    res3 = _kin_solve(kin, g3, horizon)
+    cell3 = float(np.prod(grid.spacing[:3]))
+    v_kin = float(np.count_nonzero(np.asarray(res3.value) <= 0)) * cell3
+    v_slip = float(np.count_nonzero(s0 <= 0)) * cell3
+    row = dict(speed_mps=speed, friction=friction, w_eq_radps=m.equivalent_turn_rate_radps,
+               w_max_radps=m.w_max_radps, fraction=m.fraction, lag_s=m.lag_s, k_eta_m=m.k_eta_m,
+               d_omega=m.d_omega_radps, d_eta=m.d_eta_mps, d_speed=m.d_speed_mps,
+               volume_kinematic=v_kin, volume_slip_w0=v_slip, ratio=v_slip / v_kin if v_kin > 0 else math.nan,
+               volume_4d=res.volume(), solve_4d_s=t4, steps_4d=int(res.metadata["steps"]),
+               shape=list(grid.shape))
+    if validate:
+        rep = validate_slip_aware(res, game, "slipping-lag", samples=samples, seed=seed)
+        row["slip_inside"] = [rep["inside"]["agree"], rep["inside"]["samples"]]
+        row["slip_outside"] = [rep["outside"]["agree"], rep["outside"]["samples"]]
+        rep = validate_slip_aware(res, game, "kinematic-lag", samples=samples, seed=seed, sides=("outside",))
+        row["slip_outside_kinematic_lag"] = [rep["outside"]["agree"], rep["outside"]["samples"]]
+        res3.metadata.update(game="two-cars", parameters=kin.parameters(), horizon=horizon,
+                             pursuer_model=dict(friction=friction))
+        rep = validate_result(res3, pursuer="slipping-track", samples=samples, seed=seed, friction=friction)
+        row["kin_inside_slipping_track"] = [rep.inside["agree"], rep.inside["samples"]]
+    print(json.dumps(row), flush=True)
+    return row
+
+
+def _frac(p):
+    return "-" if p is None else f"{p[0]}/{p[1]}"
+
+
+def cmd_table(args):
+    rows = [_both_sets(v, mu, tuple(args.shape), args.horizon, samples=args.samples, seed=args.seed)
+            for v in args.speeds for mu in args.frictions]
+    print("| v (m/s) | mu | v/R (rad/s) | w_max (rad/s) | T_lag (s) | D_w, D_eta, D_v | kinematic-equivalent volume "
+          "| slip-aware (w=0) volume | ratio | slip-aware inside / outside (slipping robot) | outside (kinematic-lag) "
+          "| kinematic-equivalent inside (slipping-track) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['speed_mps']:g} | {r['friction']:g} | {r['w_eq_radps']:.3f} | {r['w_max_radps']:.3f} | "
+              f"{r['lag_s']:g} | {r['d_omega']:.3f}, {r['d_eta']:.3f}, {r['d_speed']:.3f} | {r['volume_kinematic']:.3f} | "
+              f"{r['volume_slip_w0']:.3f} | {r['ratio']:.2f} | {_frac(r.get('slip_inside'))} / "
+              f"{_frac(r.get('slip_outside'))} | {_frac(r.get('slip_outside_kinematic_lag'))} | "
+              f"{_frac(r.get('kin_inside_slipping_track'))} |")
+    return rows
+
+
+def cmd_friction(args):
+    rows = [_both_sets(args.speed, mu, tuple(args.shape), args.horizon, validate=False) for mu in args.frictions]
+    # the kinematic limit: a car that turns at the robot's torque-limited yaw rate without slip or lag
+    print("| mu | v/R (rad/s) | w_max (rad/s) | T_lag (s) | kinematic-equivalent volume | slip-aware (w=0) volume | ratio |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['friction']:g} | {r['w_eq_radps']:.3f} | {r['w_max_radps']:.3f} | {r['lag_s']:g} | "
+              f"{r['volume_kinematic']:.3f} | {r['volume_slip_w0']:.3f} | {r['ratio']:.2f} |")
+    return rows
+
+
+def cmd_hc(args):
+    from games.slip_aware import SlipAwareHomicidalChauffeur
+    from games.slip_validate import default_grid, slice_at_yaw_rate, solve_slip_aware, validate_slip_aware
+    from games.homicidal_chauffeur import HomicidalChauffeur
+    from wmr.equivalent import min_turn_radius_formula
+
+    cases = [("Fig. 6.15 (limited)", 2.0, 0.3, 1.5, 0.24, (-0.8, -0.8), (0.8, 0.8), (81, 81, 15), 1.5),
+             ("section 6.5 whole plane", 1.0, 0.3, 0.5, 0.24, (-3.0, -3.0), (3.0, 3.0), (81, 81, 15), 4.0)]
+    rows = []
+    for name, v1, mu, v2, l, lo, hi, shape, horizon in cases:
+        game = SlipAwareHomicidalChauffeur.from_robot(v1, mu, v2, l)
+        grid = default_grid(game, shape, lo, hi)
+        times = list(np.linspace(horizon / 8, horizon, 8))
+        t0 = time.perf_counter()
+        res = solve_slip_aware(game, grid, horizon, times=times, keep="all")
+        ts = time.perf_counter() - t0
+        g2, s0, _ = slice_at_yaw_rate(res, 0.0)
+        kin = HomicidalChauffeur(v1, v2, min_turn_radius_formula(v1, mu), l)
+        rk = hjreach.solve(g2, kin, kin.target(g2), horizon)
+        cell = float(np.prod(grid.spacing[:2]))
+        row = dict(case=name, v1=v1, friction=mu, v2=v2, l=l, w_max=game.w1_max, lag_s=game.lag_s,
+                   area_kinematic=float(np.count_nonzero(np.asarray(rk.value) <= 0)) * cell,
+                   area_slip_w0=float(np.count_nonzero(s0 <= 0)) * cell, solve_s=ts,
+                   domain_area=float(np.prod(np.array(hi) - np.array(lo))))
+        for margin in (0.1, 0.02):
+            rep = validate_slip_aware(res, game, "slipping-lag", samples=args.samples, margin=margin,
+                                      band=1.0, seed=args.seed)
+            row[f"margin {margin}"] = dict(inside=[rep["inside"]["agree"], rep["inside"]["samples"]],
+                                           outside=[rep["outside"]["agree"], rep["outside"]["samples"]])
+        print(json.dumps(row), flush=True)
+        rows.append(row)
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m bench.slip_aware", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("solve")
+    s.add_argument("--shape", type=int, nargs=4, default=[35, 33, 28, 9])
+    s.add_argument("--horizon", type=float, default=3.0)
+    s.add_argument("--speed", type=float, default=2.0)
+    s.add_argument("--friction", type=float, default=0.3)
+    r = sub.add_parser("refine")
+    r.add_argument("--coarse", type=int, nargs=4, default=[35, 33, 28, 9])
+    r.add_argument("--fine", type=int, nargs=4, default=[51, 49, 40, 13])
+    r.add_argument("--horizon", type=float, default=3.0)
+    t = sub.add_parser("table")
+    t.add_argument("--speeds", type=float, nargs="+", default=[1.0, 2.0, 3.0])
+    t.add_argument("--frictions", type=float, nargs="+", default=[0.1, 0.3])
+    t.add_argument("--shape", type=int, nargs=4, default=[35, 33, 28, 9])
+    t.add_argument("--horizon", type=float, default=3.0)
+    t.add_argument("--samples", type=int, default=100)
+    t.add_argument("--seed", type=int, default=0)
+    f = sub.add_parser("friction")
+    f.add_argument("--speed", type=float, default=2.0)
+    f.add_argument("--frictions", type=float, nargs="+", default=[0.1, 0.3, 1.0, 3.0])
+    f.add_argument("--shape", type=int, nargs=4, default=[35, 33, 28, 9])
+    f.add_argument("--horizon", type=float, default=3.0)
+    h = sub.add_parser("hc")
+    h.add_argument("--samples", type=int, default=100)
+    h.add_argument("--seed", type=int, default=0)
+    for p in (s, r, t, f, h):
+        p.add_argument("--json", default=None, help="write the numbers to this file")
+    args = ap.parse_args(argv)
+    out = {"solve": cmd_solve, "refine": cmd_refine, "table": cmd_table, "friction": cmd_friction,
+           "hc": cmd_hc}[args.cmd](args)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=2, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,168 @@
+"""The slip-aware part of ``hjreach run``: solve, validate and draw the set the slipping robot realises.
+
+:func:`run_slip_aware` is called by :func:`games.pipeline.run_pipeline` after the
+kinematic-equivalent set (the dissertation's section 6.4 pursuer) has been computed and validated.
+It identifies the reduced model of the robot (:func:`wmr.reduced.reduced_model`), solves the 4-D
+slip-aware two-cars tube (:class:`games.slip_aware.SlipAwareTwoCars`) on the same ``(x, y, psi)``
+domain, validates it on the slice ``w = 0`` with the full slipping robot (``slipping-lag``) and
+with the reduced model's kinematic car without disturbance (``kinematic-lag``), and draws one
+figure with both sets' zero levels on the same ``psi`` slices.
+
+Default 4-D grid :data:`SLIP_SHAPE` (35 x 33 x 28 x 9 on the run's domain and
+``w in [-w_max, w_max]``): about 0.22 m, 0.22 rad and 0.34 rad/s spacing, 290 k nodes, about 560
+steps to the 3 s horizon (the prefilter's ``w`` axis sets the time step).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+import hjreach
+
+__all__ = ["SLIP_SHAPE", "SLIP_PURSUERS_RUN", "SLIP_GAMES", "run_slip_aware", "plot_both_sets", "make_slip_game"]
+
+#: Default grid of the slip-aware set in ``hjreach run``.
+SLIP_SHAPE = (35, 33, 28, 9)
+#: Pursuers that validate the slip-aware set in ``hjreach run``.
+SLIP_PURSUERS_RUN = ("slipping-lag", "kinematic-lag")
+
+
+def plot_both_sets(kin_result, slip_result, path, *, capture_radius, psis=None, title=None, dpi=110):
+    """PNG with the zero levels of the kinematic-equivalent set (3-D) and of the slip-aware set
+    on its slice ``w = 0`` in the ``(x, y)`` plane at several relative headings ``psi``."""
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle
+
+    from .slip_validate import slice_at_yaw_rate
+
+    psis = [0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi] if psis is None else list(psis)
+    g3 = kin_result.grid
+    g4s, v4s, _ = slice_at_yaw_rate(slip_result, 0.0)
+    fig = Figure(figsize=(4.0 * len(psis), 4.2))
+    for k, psi in enumerate(psis):
+        ax = fig.add_subplot(1, len(psis), k + 1)
+        for grid, value, color, style in ((g3, np.asarray(kin_result.value), "#1f77b4", "-"),
+                                          (g4s, v4s, "#d62728", "--")):
+            j = int(round((psi - grid.lo[2]) / grid.spacing[2])) % grid.shape[2]
+            xs = grid.lo[0] + grid.spacing[0] * np.arange(grid.shape[0])
+            ys = grid.lo[1] + grid.spacing[1] * np.arange(grid.shape[1])
+            sl = value[:, :, j]
+            if sl.min() < 0 < sl.max():
+                ax.contour(xs, ys, sl.T, levels=[0.0], colors=color, linestyles=style, linewidths=1.5)
+        ax.add_patch(Circle((0, 0), capture_radius, fill=False, color="k", lw=0.8))
+        ax.plot([0], [0], "k>", ms=6)
+        ax.set_title(f"psi = {psi / math.pi:g} pi", fontsize=10)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.grid(True, lw=0.3, alpha=0.5)
+    fig.legend(handles=[Line2D([], [], color="#1f77b4", ls="-", label="kinematic-equivalent set (6.4)"),
+                        Line2D([], [], color="#d62728", ls="--", label="slip-aware set, robot driving straight (w = 0)")],
+               loc="lower center", ncol=2, fontsize=9)
+    fig.suptitle(title or "capture sets: kinematic equivalent vs slip-aware (pursuer's frame)")
+    fig.tight_layout(rect=(0, 0.07, 1, 0.95))
+    return hjreach.atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi), suffix=".png.tmp")
+
+
+def run_slip_aware(out, *, kin_result, speed_mps, friction, v2, R2, l, lo, hi, horizon, shape=None,
+                   settings=None, pursuers=SLIP_PURSUERS_RUN, samples=100, margin=0.1, band=1.0, seed=0,
+                   progress=None, validation_progress=None, log=None) -> dict:
+    """Solve, save, validate and draw the slip-aware set of the run (module docstring).
+
+    Returns a dict: ``model`` (the reduced model's numbers), ``result`` (file), ``solve``
+    (grid, steps, times), ``volume`` (4-D), ``slice_volume`` (``w = 0``, m^2 rad),
+    ``kinematic_volume``, ``ratio``, ``reports`` (pursuer kind -> validation report dict),
+    ``figure`` (file) and ``timings_s``.
+    """
+    from .slip_aware import SlipAwareTwoCars
+    from .slip_validate import SLIP_PURSUERS, default_grid, slice_at_yaw_rate, solve_slip_aware, validate_slip_aware
+
+    say = log or (lambda line: None)
+    bad = [p for p in pursuers if p not in SLIP_PURSUERS]
+    if bad:
+        raise ValueError(f"slip-aware pursuers must be among {', '.join(SLIP_PURSUERS)}, got {bad}")
+    timings = {}
+    t0 = time.perf_counter()
+    game = SlipAwareTwoCars.from_robot(speed_mps, friction, v2=v2, l=l, R2=R2)
+    m = game.reduced_model()
+    timings["identify"] = time.perf_counter() - t0
+    say(f"reduced model: w_max {m.w_max_radps:.3f} rad/s ({m.fraction:g} of v/R), prefilter lag {m.lag_s:g} s, "
+        f"slip {m.k_eta_m:.3f} m per rad/s, disturbances D_w {m.d_omega_radps:.3f} rad/s, "
+        f"D_eta {m.d_eta_mps:.3f} m/s, D_v {m.d_speed_mps:.3f} m/s")
+    grid = default_grid(game, SLIP_SHAPE if shape is None else tuple(shape), lo, hi)
+    t0 = time.perf_counter()
+    T = float(horizon)
+    check = T - min(1.0, 0.25 * T)
+    res = solve_slip_aware(game, grid, T, settings=settings, times=[check, T], keep="all", progress=progress)
+    timings["solve"] = time.perf_counter() - t0
+    before = np.count_nonzero(np.asarray(res.values[-2]) <= 0)
+    after = np.count_nonzero(np.asarray(res.values[-1]) <= 0)
+    growth = (after - before) / before if before else math.nan
+    res.values = None
+    res.times = np.array([res.times[-1]])
+    res.metadata["volume_change_last_interval"] = dict(from_s=check, to_s=T, relative=growth)
+    res.metadata["reduced_model"] = m.to_dict() | {"observed": None}
+    path = str(res.save(out / "slip-aware.npz"))
+    _, s0, _ = slice_at_yaw_rate(res, 0.0)
+    cell3 = float(np.prod(grid.spacing[:3]))
+    slice_volume = float(np.count_nonzero(s0 <= 0)) * cell3
+    kin_volume = kin_result.volume()
+    say(f"slip-aware set solved in {timings['solve']:.1f} s ({res.metadata['steps']} steps); wrote {path}")
+    reports = {}
+    t0 = time.perf_counter()
+    for kind in pursuers:
+        cb = validation_progress(kind) if validation_progress is not None else None
+        reports[kind] = validate_slip_aware(res, game, kind, samples=samples, margin=margin, band=band, seed=seed,
+                                            progress=cb)
+        say(f"validated the slip-aware set with the {kind} pursuer in {reports[kind]['wall_time_s']:.1f} s")
+    timings["validation"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fig = str(plot_both_sets(kin_result, res, out / "sets.png", capture_radius=l,
+                             title=f"capture sets at {speed_mps:g} m/s on mu = {friction:g}: kinematic "
+                                   "equivalent vs slip-aware"))
+    timings["figure"] = time.perf_counter() - t0
+    meta = res.metadata
+    return dict(model={k: v for k, v in m.to_dict().items() if k != "observed"}, result=path, figure=fig,
+                solve=dict(shape=list(grid.shape), lo=list(grid.lo), hi=list(grid.hi), steps=meta["steps"],
+                           wall_time_s=meta["wall_time_s"], compile_time_s=meta["compile_time_s"],
+                           volume_change_last_interval=growth),
+                volume=res.volume(), slice_volume=slice_volume, kinematic_volume=kin_volume,
+                ratio=slice_volume / kin_volume if kin_volume > 0 else math.nan,
+                reports=reports, timings_s=timings)
+
+
+# --------------------------------------------------------------------------- `hjreach solve NAME`
+
+#: Slip-aware games ``hjreach solve`` takes by name, with their defaults (evader, capture radius,
+#: domain of the position axes, horizon).
+SLIP_GAMES = {
+    "two-cars-slip": dict(v2=2.0, R2=2.0, l=0.48, lo=(-1.5, -3.5, 0.0), hi=(6.0, 3.5, 2.0 * math.pi),
+                          shape=SLIP_SHAPE, horizon=3.0,
+                          description="two cars, the slipping robot's reduced model as the pursuer "
+                                      "(x, y, psi, w); default evader of the dissertation's Fig. 6.16"),
+    "homicidal-chauffeur-slip": dict(v2=1.5, l=0.24, lo=(-0.8, -0.8), hi=(0.8, 0.8), shape=(81, 81, 15),
+                                     horizon=1.5,
+                                     description="Homicidal Chauffeur, the slipping robot's reduced model as "
+                                                 "the pursuer (x, y, w); default evader of Fig. 6.15"),
+}
+
+
+def make_slip_game(name, speed_mps, friction, *, v2=None, R2=None, l=None):
+    """The slip-aware game ``name`` (:data:`SLIP_GAMES`) for the robot at ``speed_mps`` on ``friction``."""
+    from .slip_aware import SlipAwareHomicidalChauffeur, SlipAwareTwoCars
+
+    if name not in SLIP_GAMES:
+        raise ValueError(f"slip-aware game must be one of {', '.join(SLIP_GAMES)}, got {name!r}")
+    d = SLIP_GAMES[name]
+    if speed_mps is None or friction is None:
+        raise ValueError(f"game {name} needs --pursuer-speed V and --friction MU (the slipping robot)")
+    v2 = d["v2"] if v2 is None else v2
+    l = d["l"] if l is None else l
+    if name == "two-cars-slip":
+        return SlipAwareTwoCars.from_robot(speed_mps, friction, v2=v2, l=l, R2=d["R2"] if R2 is None else R2)
+    if R2 is not None:
+        raise ValueError("--R2 does not apply to homicidal-chauffeur-slip (its evader turns freely)")
+    return SlipAwareHomicidalChauffeur.from_robot(speed_mps, friction, v2, l)
