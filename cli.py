@@ -779,7 +779,7 @@ def _add_validate(subparsers):
                     "set: captured within the horizon inside, not captured within it outside (runs go "
                     "on to --long-factor times the horizon). Also runs the seed's named starts.")
     p.add_argument("result", help="result file (.npz)")
-    p.add_argument("--pursuer", choices=PURSUERS, default="kinematic",
+    p.add_argument("--pursuer", choices=list(PURSUERS) + ["slipping-lag", "kinematic-lag"], default="kinematic",
                    help="pursuer model (default kinematic; slipping-* is the wheel-slip robot under "
                         "ESC or yaw-rate tracking control)")
     p.add_argument("--friction", type=positive("--friction"),
@@ -804,13 +804,42 @@ def _add_validate(subparsers):
 
 
 def _cmd_validate(args) -> int:
-    from games.validate import format_validation, game_from_result, plot_validation, result_friction, validate_result
+    from games.validate import (PURSUERS, format_validation, game_from_result, plot_validation, result_friction,
+                                validate_result)
 
     result = load_result(args.result)
     if args.plot is not None:
         check_output_path(args.plot, ".png", "--plot")
     if args.long_factor < 1:
         raise UsageError(f"--long-factor must be >= 1, got {args.long_factor:g}")
+    from games.slip_validate import SLIP_PURSUERS, game_from_slip_result, validate_slip_aware
+
+    slip_game = game_from_slip_result(result)
+    if slip_game is not None:
+        if args.pursuer not in SLIP_PURSUERS:
+            raise UsageError(f"validate: {args.result!r} is a slip-aware set; --pursuer must be one of "
+                             f"{', '.join(SLIP_PURSUERS)}, got {args.pursuer!r}")
+        if args.plot is not None or args.strategy != "lookahead" or args.inside_play != "value":
+            raise UsageError("validate: --plot, --strategy and --inside-play do not apply to a slip-aware set")
+        progress, close = _count_bar(args.quiet, f"validate {args.pursuer}")
+        try:
+            rep = validate_slip_aware(result, slip_game, args.pursuer, samples=args.samples, margin=args.margin,
+                                      band=args.band, seed=args.seed, dt=args.dt, long_factor=args.long_factor,
+                                      progress=progress)
+        finally:
+            close()
+        if args.json:
+            _print_json(rep)
+        else:
+            from games.validate import format_validation_table
+
+            print(f"validation of the slip-aware set {args.result} ({slip_game.name}) on the slice w = 0, "
+                  f"{args.samples} samples per side, margin {args.margin:g}, seed {args.seed}")
+            print(format_validation_table({args.pursuer: rep}))
+        return 0
+    if args.pursuer not in PURSUERS:
+        raise UsageError(f"validate: --pursuer {args.pursuer} is for slip-aware sets; this result needs one of "
+                         f"{', '.join(PURSUERS)}")
     game_from_result(result)
     inside_play = args.inside_play.replace("-", "_")
     if inside_play == "hit_time" and result.hit_time is None:

@@ -114,7 +114,12 @@ def _kin_solve(game, grid3, horizon):
 
 
 def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed=0):
-    from games.slip_validate import default_grid, slice_at_yaw_rate, solve_slip_aware, validate_slip_aware
+    from games.slip_validate import (
+        default_grid,
+        slice_at_yaw_rate,
+        solve_slip_aware,
+        validate_slip_aware,
+    )
     from games.validate import validate_result
 
     game = _two_cars(speed, friction)
@@ -182,9 +187,14 @@ def cmd_friction(args):
 
 
 def cmd_hc(args):
-    from games.slip_aware import SlipAwareHomicidalChauffeur
-    from games.slip_validate import default_grid, slice_at_yaw_rate, solve_slip_aware, validate_slip_aware
     from games.homicidal_chauffeur import HomicidalChauffeur
+    from games.slip_aware import SlipAwareHomicidalChauffeur
+    from games.slip_validate import (
+        default_grid,
+        slice_at_yaw_rate,
+        solve_slip_aware,
+        validate_slip_aware,
+    )
     from wmr.equivalent import min_turn_radius_formula
 
     cases = [("Fig. 6.15 (limited)", 2.0, 0.3, 1.5, 0.24, (-0.8, -0.8), (0.8, 0.8), (81, 81, 15), 1.5),

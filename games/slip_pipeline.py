@@ -78,7 +78,13 @@ def run_slip_aware(out, *, kin_result, speed_mps, friction, v2, R2, l, lo, hi, h
     ``figure`` (file) and ``timings_s``.
     """
     from .slip_aware import SlipAwareTwoCars
-    from .slip_validate import SLIP_PURSUERS, default_grid, slice_at_yaw_rate, solve_slip_aware, validate_slip_aware
+    from .slip_validate import (
+        SLIP_PURSUERS,
+        default_grid,
+        slice_at_yaw_rate,
+        solve_slip_aware,
+        validate_slip_aware,
+    )
 
     say = log or (lambda line: None)
     bad = [p for p in pursuers if p not in SLIP_PURSUERS]

@@ -31,12 +31,18 @@ import numpy as np
 import hjreach
 
 from . import _checks
-from .simulate import HolonomicPlayer, KinematicCar, MoveAway, PurePursuit, simulate_game
+from .simulate import (
+    HolonomicPlayer,
+    KinematicCar,
+    MoveAway,
+    PurePursuit,
+    simulate_game,
+)
 from .slip_aware import SlipAwareHomicidalChauffeur, SlipAwareTwoCars
 from .validate import sample_states
 
 __all__ = ["SLIP_PURSUERS", "SlipAwarePlay", "default_grid", "solve_slip_aware", "slice_at_yaw_rate",
-           "validate_slip_aware", "make_slip_pursuer"]
+           "validate_slip_aware", "make_slip_pursuer", "game_from_slip_result"]
 
 #: Pursuer kinds for the slip-aware sets.
 SLIP_PURSUERS = ("slipping-lag", "kinematic-lag", "kinematic")
@@ -338,3 +344,18 @@ class _Keep:
     @property
     def yaw_rate_state(self):
         return self._p.yaw_rate_state
+
+
+def game_from_slip_result(result):
+    """The slip-aware game a result was computed for, rebuilt from its metadata (or None when the
+    result is not of a slip-aware game)."""
+    meta = result.metadata if isinstance(result.metadata, dict) else {}
+    name = meta.get("game")
+    if name not in (SlipAwareTwoCars.name, SlipAwareHomicidalChauffeur.name):
+        return None
+    p = dict(meta.get("parameters") or {})
+    robot = dict(speed_mps=p.get("speed_mps"), friction=p.get("friction")) if p.get("friction") else None
+    args = [p[k] for k in ("v1", "w1_max", "lag_s", "k_eta", "d_omega", "d_eta", "d_speed", "v2", "l")]
+    if name == SlipAwareTwoCars.name:
+        return SlipAwareTwoCars(*args, w2_max=p["w2_max"], robot=robot)
+    return SlipAwareHomicidalChauffeur(*args, robot=robot)

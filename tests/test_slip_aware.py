@@ -7,10 +7,21 @@ import pytest
 
 import hjreach
 from games.slip_aware import SlipAwareHomicidalChauffeur, SlipAwareTwoCars
-from games.slip_validate import default_grid, slice_at_yaw_rate, solve_slip_aware, validate_slip_aware
+from games.slip_validate import (
+    default_grid,
+    slice_at_yaw_rate,
+    solve_slip_aware,
+    validate_slip_aware,
+)
 from games.two_cars import TwoCars
 from wmr.equivalent import max_turn_rate
-from wmr.reduced import (ReducedModel, _random_sequence, check_prediction, identify, simulate_full)
+from wmr.reduced import (
+    ReducedModel,
+    _random_sequence,
+    check_prediction,
+    identify,
+    simulate_full,
+)
 
 
 @pytest.fixture(scope="session")

@@ -33,24 +33,35 @@ Identification (:func:`identify`)
 ---------------------------------
 At speed ``v`` and friction ``mu`` (controller gains and robot parameters of the dissertation):
 
-1. ``w_max = fraction * v / R`` with R of (6.6): the robot must hold a steady turn at ``w_max``
-   on the stable side of the lateral force peak, with margin for the transients.  The default
-   fraction 0.85 keeps the steady lateral force at about 85 % of its peak.
-2. ``T_lag``: the smallest candidate (0.10, 0.15, 0.20, 0.30, 0.40, 0.60 s) for which, over the
-   identification manoeuvres, the yaw-rate error stays below ``0.1 w_max`` and no wheel torque
-   sits at its bound for more than 20 ms in a row (the loop is then in its linear range).
-3. The manoeuvres, all from straight running at ``v``: a full command step to ``+w_max`` and to
-   ``-w_max``; bang-bang switching between the bounds every 0.4, 0.8 and 1.6 s; and two random
-   switching sequences (commands drawn from ``{-w_max, 0, +w_max}`` with random dwell times
-   0.1-1 s, random seeds 1 and 2).  Each is simulated for 6 s at the controller's 1 ms period.
-4. ``k_eta`` by least squares of ``eta_dot`` on ``-w`` over all samples; the disturbance bounds
+1. Candidates ``w_max = fraction * v / R`` with R of (6.6), ``fraction`` from
+   :data:`FRACTION_CANDIDATES` (0.9 down to 0.1), and prefilter lags from
+   :data:`LAG_CANDIDATES_S` (0.10 to 0.30 s).  For each fraction, from the largest, the lags are
+   tried from the smallest; the first pair accepted is kept.  A pair is accepted when, over all
+   identification manoeuvres, the yaw-rate error stays within 5 % of ``w_max`` and the speed
+   error within 5 % of ``v`` (the loop then works in its linear range: the robot turns on the
+   stable side of the lateral force peak and its wheel torques are not saturated for long).
+2. The manoeuvres, all from straight running at ``v``: a command step to ``+w_max`` and one to
+   ``-w_max``; bang-bang switching between the bounds every 0.4, 0.8 and 1.6 s; two random
+   switching sequences (commands drawn from ``{-w_max, 0, +w_max}`` with dwell times uniform in
+   0.1-1 s, random seeds 1 and 2).  Each is simulated for 6 s at the controller's 1 ms period
+   with the full model (:func:`simulate_full`): seven runs cost about 0.1 s.
+3. ``k_eta`` by least squares of ``eta_dot`` on ``-w`` over all samples; the disturbance bounds
    are the largest observed ``|e_w|``, ``|eta_dot + k_eta w|`` and ``|v_x - v|`` over all
-   manoeuvres after the first 0.05 s, times a safety factor 1.25 (and at least 0.01 in SI units),
-   so the robot is at least as capable as the model assumes and the rest is disturbance.
+   manoeuvres after the first 0.05 s, times a safety factor 1.25 and at least 0.01 (SI units).
+   So the robot is at least as capable as the model assumes, and everything else is
+   disturbance.
 
-:func:`check_prediction` then compares the reduced model's nominal path (no disturbance) with
-the full model on a held-out random manoeuvre (random seed 7) and reports the position and
-heading errors; the tests hold it to the bound the disturbances imply.
+:func:`check_prediction` compares the reduced model's nominal path (no disturbance) with the full
+model on a held-out random manoeuvre (random seed 7, 5 s) and reports the position, heading and
+yaw-rate errors and the bound the disturbances imply.  At 2 m/s on friction 0.3 the model is
+``w_max = 0.9 v/R = 1.376`` rad/s, ``T_lag = 0.2`` s, ``k_eta = 0.119`` m, ``D_w = 0.065`` rad/s,
+``D_eta = 0.054`` m/s, ``D_v = 0.01`` m/s, and the held-out path error stays below 0.02 m over
+5 s (the test holds it below 0.1 m and below the disturbance bound).
+
+Where the torque bound, not the friction, limits the turn (high friction: at 2 m/s, mu = 1 gives
+``v / R = 5.1`` rad/s but the 1.24 N m wheel torques hold only about 2.5 rad/s within the 5 %
+error), the identification picks a small fraction: the slip-aware sets then stop growing with
+friction while the kinematic-equivalent ones keep growing (see ``bench/slip_aware.py friction``).
 
 Assumptions and caveats
 -----------------------
@@ -79,7 +90,16 @@ import numpy as np
 from numba import njit
 
 from .equivalent import min_turn_radius_formula
-from .esc import _GKW, _GTLIM, _T1P, _T2P, MODE_TRACK, ESCGains, _control_step, _gain_vector, _real
+from .esc import (
+    _GKW,
+    _T1P,
+    _T2P,
+    MODE_TRACK,
+    ESCGains,
+    _control_step,
+    _gain_vector,
+    _real,
+)
 from .model import _TLIM as _MODEL_TLIM
 from .model import SlippingRobot, _advance, _as_pose
 from .params import DEFAULT, RobotParams
@@ -154,7 +174,7 @@ class LaggedYawRatePursuer:
 
     holonomic = False
 
-    def __init__(self, model: "ReducedModel", params: RobotParams = DEFAULT,
+    def __init__(self, model: ReducedModel, params: RobotParams = DEFAULT,
                  gains: ESCGains = ESCGains(), control_period=1e-3):
         if not isinstance(model, ReducedModel):
             raise TypeError(f"model must be a ReducedModel, got {type(model).__name__}")
@@ -230,7 +250,7 @@ class LaggedKinematicCar:
 
     holonomic = False
 
-    def __init__(self, model: "ReducedModel", slip=True, substep=1e-3):
+    def __init__(self, model: ReducedModel, slip=True, substep=1e-3):
         self.model = model
         self.speed = model.speed_mps
         self.max_turn_rate = model.w_max_radps
@@ -315,7 +335,7 @@ class ReducedModel:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d) -> "ReducedModel":
+    def from_dict(cls, d) -> ReducedModel:
         return cls(**d)
 
 
@@ -372,7 +392,7 @@ def simulate_full(speed_mps, friction, w_max, lag_s, sequence, duration_s=6.0, *
     return np.concatenate(rows)
 
 
-def simulate_reduced(model: "ReducedModel", sequence, duration_s=6.0, dt=1e-3):
+def simulate_reduced(model: ReducedModel, sequence, duration_s=6.0, dt=1e-3):
     """Nominal reduced-model path for a command sequence: array (n, 5) of t, x, y, phi, w."""
     car = LaggedKinematicCar(model)
     car.reset((0.0, 0.0, 0.0))
