@@ -36,6 +36,7 @@ from scipy.spatial import cKDTree
 from .grid import Grid
 from .mesh import zero_level_simplices
 from .result import Result
+from .errors import InputError, InputTypeError
 
 __all__ = ["Comparison", "compare_results", "load_any"]
 
@@ -52,8 +53,8 @@ def load_any(source, *, periodic=None) -> Result:
         if suffix == ".mat":
             from .matlab import load_mat_result
             return load_mat_result(path, periodic=periodic)
-        raise ValueError(f"result file must end in .npz or .mat, got {str(path)!r}")
-    raise TypeError(f"a result must be a hjreach.Result or a path to a .npz or .mat file, "
+        raise InputError(f"result file must end in .npz or .mat, got {str(path)!r}")
+    raise InputTypeError(f"a result must be a hjreach.Result or a path to a .npz or .mat file, "
                     f"got {type(source).__name__}")
 
 
@@ -273,17 +274,17 @@ def compare_results(a, b, *, level=0.0, periodic=None) -> Comparison:
     try:
         level = float(level)
     except (TypeError, ValueError):
-        raise TypeError(f"level must be a number, got {level!r}") from None
+        raise InputTypeError(f"level must be a number, got {level!r}") from None
     if not math.isfinite(level):
-        raise ValueError(f"level must be finite, got {level!r}")
+        raise InputError(f"level must be finite, got {level!r}")
     ga, gb = ra.grid, rb.grid
     if ga.ndim != gb.ndim:
-        raise ValueError(f"cannot compare a {ga.ndim}-D result with a {gb.ndim}-D one")
+        raise InputError(f"cannot compare a {ga.ndim}-D result with a {gb.ndim}-D one")
     if ga.periodic != gb.periodic:
-        raise ValueError(f"the results differ in periodic axes: A {ga.periodic}, B {gb.periodic}")
+        raise InputError(f"the results differ in periodic axes: A {ga.periodic}, B {gb.periodic}")
     for k in range(ga.ndim):
         if ga.periodic[k] and not math.isclose(ga.hi[k] - ga.lo[k], gb.hi[k] - gb.lo[k], rel_tol=1e-9):
-            raise ValueError(f"axis {k}: the periods differ (A {ga.hi[k] - ga.lo[k]}, B {gb.hi[k] - gb.lo[k]})")
+            raise InputError(f"axis {k}: the periods differ (A {ga.hi[k] - ga.lo[k]}, B {gb.hi[k] - gb.lo[k]})")
     va = np.asarray(ra.value, dtype=np.float64)
     vb = np.asarray(rb.value, dtype=np.float64)
     notes = []

@@ -26,6 +26,7 @@ from numba import njit
 
 from .codegen import load_generated_module, source_hash
 from .dynamics import Dynamics
+from .errors import InputError, InputTypeError
 
 __all__ = ["ControlAffineDynamics", "box_inputs", "ball_inputs", "DubinsPursuit"]
 
@@ -35,9 +36,9 @@ def box_inputs(lo, hi):
     lo = np.atleast_1d(np.asarray(lo, dtype=np.float64))
     hi = np.atleast_1d(np.asarray(hi, dtype=np.float64))
     if lo.shape != hi.shape:
-        raise ValueError(f"box lo and hi must have the same length, got {lo.size} and {hi.size}")
+        raise InputError(f"box lo and hi must have the same length, got {lo.size} and {hi.size}")
     if np.any(~np.isfinite(lo)) or np.any(~np.isfinite(hi)) or np.any(lo > hi):
-        raise ValueError(f"box inputs need finite lo <= hi, got lo={lo.tolist()}, hi={hi.tolist()}")
+        raise InputError(f"box inputs need finite lo <= hi, got lo={lo.tolist()}, hi={hi.tolist()}")
     return ("box", lo, hi)
 
 
@@ -45,9 +46,9 @@ def ball_inputs(radius, n_inputs):
     """Input set ``|u| <= radius`` in ``n_inputs`` dimensions."""
     radius = float(radius)
     if not (math.isfinite(radius) and radius >= 0):
-        raise ValueError(f"ball radius must be finite and >= 0, got {radius}")
+        raise InputError(f"ball radius must be finite and >= 0, got {radius}")
     if int(n_inputs) < 1:
-        raise ValueError(f"n_inputs must be >= 1, got {n_inputs}")
+        raise InputError(f"n_inputs must be >= 1, got {n_inputs}")
     return ("ball", np.array([radius]), int(n_inputs))
 
 
@@ -116,7 +117,7 @@ class ControlAffineDynamics(Dynamics):
         fns = (cls.drift, cls.pursuer_matrix, cls.evader_matrix)
         for role, fn in zip(("drift", "pursuer_matrix", "evader_matrix"), fns):
             if fn is None or not hasattr(fn, "py_func"):
-                raise TypeError(f"{cls.__name__}.{role} must be a module-level numba @njit function, got {fn!r}")
+                raise InputTypeError(f"{cls.__name__}.{role} must be a module-level numba @njit function, got {fn!r}")
         return fns
 
     def _generate(self):
@@ -215,7 +216,7 @@ class DubinsPursuit(ControlAffineDynamics):
     def __init__(self, v1=1.0, v2=1.0, w1_max=1.0, w2_max=1.0):
         for name, value in (("v1", v1), ("v2", v2), ("w1_max", w1_max), ("w2_max", w2_max)):
             if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value}")
+                raise InputError(f"{name} must be a finite number >= 0, got {value}")
         super().__init__([v1, v2], box_inputs([-w1_max], [w1_max]), box_inputs([-w2_max], [w2_max]))
 
     def parameters(self):

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from .errors import InputError, InputMemoryError, InputTypeError
+
 __all__ = ["Grid", "available_memory_bytes"]
 
 #: Arrays of the grid's size a solve keeps alive at once (value, RK buffers, target,
@@ -44,13 +46,13 @@ def _as_tuple(name, value, ndim, cast):
     try:
         items = tuple(value)
     except TypeError:
-        raise TypeError(f"{name} must be a sequence of length {ndim}, got {value!r}") from None
+        raise InputTypeError(f"{name} must be a sequence of length {ndim}, got {value!r}") from None
     if len(items) != ndim:
-        raise ValueError(f"{name} must have {ndim} entries (one per axis), got {len(items)}: {value!r}")
+        raise InputError(f"{name} must have {ndim} entries (one per axis), got {len(items)}: {value!r}")
     try:
         return tuple(cast(v) for v in items)
     except (TypeError, ValueError):
-        raise TypeError(f"{name} entries must be numbers, got {value!r}") from None
+        raise InputTypeError(f"{name} entries must be numbers, got {value!r}") from None
 
 
 @dataclass(frozen=True)
@@ -80,25 +82,25 @@ class Grid:
         try:
             ndim = len(self.shape)
         except TypeError:
-            raise TypeError(f"shape must be a sequence of ints, got {self.shape!r}") from None
+            raise InputTypeError(f"shape must be a sequence of ints, got {self.shape!r}") from None
         if ndim < 1:
-            raise ValueError("shape must have at least one axis, got an empty shape")
+            raise InputError("shape must have at least one axis, got an empty shape")
         shape = []
         for k, n in enumerate(self.shape):
             if isinstance(n, bool) or not float(n).is_integer():
-                raise ValueError(f"shape[{k}] must be an integer, got {n!r}")
+                raise InputError(f"shape[{k}] must be an integer, got {n!r}")
             n = int(n)
             if n < 3:
-                raise ValueError(f"shape[{k}] must be at least 3 points, got {n}")
+                raise InputError(f"shape[{k}] must be at least 3 points, got {n}")
             shape.append(n)
         lo = _as_tuple("lo", self.lo, ndim, float)
         hi = _as_tuple("hi", self.hi, ndim, float)
         periodic = (False,) * ndim if self.periodic is None else _as_tuple("periodic", self.periodic, ndim, bool)
         for k in range(ndim):
             if not (math.isfinite(lo[k]) and math.isfinite(hi[k])):
-                raise ValueError(f"axis {k}: lo and hi must be finite, got lo={lo[k]}, hi={hi[k]}")
+                raise InputError(f"axis {k}: lo and hi must be finite, got lo={lo[k]}, hi={hi[k]}")
             if not lo[k] < hi[k]:
-                raise ValueError(f"axis {k}: lo must be < hi, got lo={lo[k]}, hi={hi[k]}")
+                raise InputError(f"axis {k}: lo must be < hi, got lo={lo[k]}, hi={hi[k]}")
         spacing = tuple(
             (hi[k] - lo[k]) / (shape[k] if periodic[k] else shape[k] - 1) for k in range(ndim)
         )
@@ -140,7 +142,7 @@ class Grid:
         need = self.nbytes(dtype, arrays)
         have = available_memory_bytes()
         if need > have:
-            raise MemoryError(
+            raise InputMemoryError(
                 f"grid of shape {self.shape} needs about {need / 2**30:.1f} GiB "
                 f"({arrays} arrays of {np.dtype(dtype).name}) but only {have / 2**30:.1f} GiB is available; "
                 "use fewer points"
@@ -150,7 +152,7 @@ class Grid:
         """Return ``values`` as an array, checking that its shape is the grid's."""
         values = np.asarray(values)
         if values.shape != self.shape:
-            raise ValueError(f"{name} must have the grid's shape {self.shape}, got {values.shape}")
+            raise InputError(f"{name} must have the grid's shape {self.shape}, got {values.shape}")
         return values
 
     # ------------------------------------------------------------------ interpolation
@@ -159,7 +161,7 @@ class Grid:
         single = pts.ndim == 1
         pts = np.atleast_2d(pts)
         if pts.shape[1] != self.ndim:
-            raise ValueError(f"points must have {self.ndim} coordinates each, got shape {np.shape(points)}")
+            raise InputError(f"points must have {self.ndim} coordinates each, got shape {np.shape(points)}")
         return np.ascontiguousarray(pts), single
 
     def _arrays(self):

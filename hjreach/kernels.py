@@ -53,6 +53,7 @@ import os
 
 from . import stencils
 from .codegen import load_generated_module, source_hash
+from .errors import InputError, InputTypeError
 
 __all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION"]
 
@@ -309,10 +310,10 @@ def _source(ham, pb, order, weno, dmode, track):
 
 def _check_kernel_function(fn, role):
     if fn is None or not hasattr(fn, "py_func"):
-        raise TypeError(f"the dynamics' {role} must be a numba @njit function, got {fn!r}")
+        raise InputTypeError(f"the dynamics' {role} must be a numba @njit function, got {fn!r}")
     mod = inspect.getmodule(fn.py_func)
     if mod is None or getattr(mod, fn.__name__, None) is not fn:
-        raise TypeError(
+        raise InputTypeError(
             f"the dynamics' {role} {fn.__name__!r} must be a module-level function importable as "
             f"{fn.py_func.__module__}.{fn.__name__}"
         )
@@ -323,9 +324,9 @@ def _module(ham, pb, order, weno, dmode, track):
     _check_kernel_function(pb, "partial_bounds")
     order = tuple(int(k) for k in order)
     if sorted(order) != list(range(len(order))):
-        raise ValueError(f"order must be a permutation of 0..{len(order) - 1}, got {order}")
+        raise InputError(f"order must be a permutation of 0..{len(order) - 1}, got {order}")
     if dmode not in (0, 1, 2):
-        raise ValueError(f"dmode must be 0, 1 or 2, got {dmode!r}")
+        raise InputError(f"dmode must be 0, 1 or 2, got {dmode!r}")
     weno, track = bool(weno), bool(track) or dmode != 0
     src = _source(ham, pb, order, weno, dmode, track)
     deps = (source_hash(ham.py_func), source_hash(pb.py_func), source_hash(stencils))

@@ -46,6 +46,7 @@ import scipy.io
 from .grid import Grid
 from .result import Result, ResultFileError, atomic_write
 from .result import json_default as _json_default
+from .errors import InputError, InputTypeError
 
 __all__ = ["export_mat", "load_mat", "load_mat_result", "grid_struct", "PERIODIC_BDRY",
            "EXTRAPOLATE_BDRY"]
@@ -68,7 +69,7 @@ def _cell(items):
 def grid_struct(grid: Grid) -> dict:
     """The ToolboxLS grid struct of ``grid`` as a dict for ``scipy.io.savemat``."""
     if not isinstance(grid, Grid):
-        raise TypeError(f"grid must be a hjreach.Grid, got {type(grid).__name__}")
+        raise InputTypeError(f"grid must be a hjreach.Grid, got {type(grid).__name__}")
     axes = grid.axes
     n = np.array(grid.shape, dtype=np.float64)
     last = np.array([a[-1] for a in axes])
@@ -106,13 +107,13 @@ def export_mat(result: Result, path, *, all_times: bool = True) -> Path:
     pathlib.Path
     """
     if not isinstance(result, Result):
-        raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
+        raise InputTypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
     path = Path(path)
     if path.suffix.lower() != ".mat":
-        raise ValueError(f"MATLAB file path must end in .mat, got {str(path)!r}")
+        raise InputError(f"MATLAB file path must end in .mat, got {str(path)!r}")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
-        raise ValueError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
+        raise InputError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
     grid = result.grid
     value = grid.check_values(result.value, "result.value").astype(np.float64)
     times = np.asarray(result.times, dtype=np.float64).ravel()
@@ -120,7 +121,7 @@ def export_mat(result: Result, path, *, all_times: bool = True) -> Path:
     if all_times and result.values is not None:
         values = np.asarray(result.values, dtype=np.float64)
         if values.shape[1:] != grid.shape or values.shape[0] != times.size:
-            raise ValueError(f"result.values must have shape ({times.size}, *{grid.shape}), got {values.shape}")
+            raise InputError(f"result.values must have shape ({times.size}, *{grid.shape}), got {values.shape}")
         contents["data"] = np.moveaxis(values, 0, -1)
         contents["data0"] = values[0]
     else:
@@ -235,7 +236,7 @@ def _read(path, periodic):
     if periodic is not None:
         per = tuple(bool(p) for p in periodic)
     if len(per) != dim:
-        raise ValueError(f"periodic must have {dim} entries (one per axis), got {len(per)}")
+        raise InputError(f"periodic must have {dim} entries (one per axis), got {len(per)}")
     # data shape: grid shape, or grid shape plus a time axis last
     shape = tuple(int(k) for k in n)
     if dim == 1 and data.ndim == 2 and 1 in data.shape:

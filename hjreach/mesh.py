@@ -53,6 +53,7 @@ from skimage import measure
 from .grid import Grid
 from .result import Result, atomic_write
 from .result import json_default as _json_default
+from .errors import InputError, InputTypeError
 
 __all__ = [
     "MESH_FORMATS", "CONTOUR_FORMATS", "ZeroSetSummary",
@@ -75,20 +76,20 @@ def _value_and_grid(source, grid, ndim=None, what="result", hint=""):
     """``(value float64 array, Grid)`` from a Result or an array plus a grid."""
     if isinstance(source, Result):
         if grid is not None and grid != source.grid:
-            raise ValueError("grid must not be given with a Result (the result has its own grid)")
+            raise InputError("grid must not be given with a Result (the result has its own grid)")
         value, grid = np.asarray(source.value), source.grid
     else:
         if grid is None:
-            raise TypeError(f"{what} must be a Result, or a value array together with grid=Grid(...)")
+            raise InputTypeError(f"{what} must be a Result, or a value array together with grid=Grid(...)")
         if not isinstance(grid, Grid):
-            raise TypeError(f"grid must be a hjreach.Grid, got {type(grid).__name__}")
+            raise InputTypeError(f"grid must be a hjreach.Grid, got {type(grid).__name__}")
         value = grid.check_values(source, "value")
     if ndim is not None and value.ndim != ndim:
-        raise ValueError(f"{what} must be {ndim}-D, got a {value.ndim}-D result of shape "
+        raise InputError(f"{what} must be {ndim}-D, got a {value.ndim}-D result of shape "
                          f"{value.shape}{hint}")
     value = np.asarray(value, dtype=np.float64)
     if not np.all(np.isfinite(value)):
-        raise ValueError(f"{what} has non-finite values (nan or inf); cannot extract a level set")
+        raise InputError(f"{what} has non-finite values (nan or inf); cannot extract a level set")
     return value, grid
 
 
@@ -96,9 +97,9 @@ def _check_level(level):
     try:
         level = float(level)
     except (TypeError, ValueError):
-        raise TypeError(f"level must be a number, got {level!r}") from None
+        raise InputTypeError(f"level must be a number, got {level!r}") from None
     if not math.isfinite(level):
-        raise ValueError(f"level must be finite, got {level!r}")
+        raise InputError(f"level must be finite, got {level!r}")
     return level
 
 
@@ -335,11 +336,11 @@ def _suffix(path, formats, what):
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in formats:
-        raise ValueError(f"{what} file extension must be one of {', '.join(formats)}, "
+        raise InputError(f"{what} file extension must be one of {', '.join(formats)}, "
                          f"got {path.suffix or '(none)'!r} in {str(path)!r}")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
-        raise ValueError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
+        raise InputError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
     return path, formats[suffix]
 
 
@@ -350,7 +351,7 @@ def write_mesh(mesh: trimesh.Trimesh, path) -> Path:
     """
     path, file_type = _suffix(path, MESH_FORMATS, "mesh")
     if not isinstance(mesh, trimesh.Trimesh):
-        raise TypeError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
+        raise InputTypeError(f"mesh must be a trimesh.Trimesh, got {type(mesh).__name__}")
     data = mesh.export(file_type=file_type)
     if isinstance(data, str):
         data = data.encode("utf-8")
@@ -369,7 +370,7 @@ def write_contours(contours, path, *, properties=None) -> Path:
     rings = [np.asarray(r, dtype=np.float64) for r in contours]
     for i, r in enumerate(rings):
         if r.ndim != 2 or r.shape[1] != 2:
-            raise ValueError(f"contours[{i}] must have shape (m, 2), got {r.shape}")
+            raise InputError(f"contours[{i}] must have shape (m, 2), got {r.shape}")
     if fmt == "csv":
         buf = io.StringIO()
         buf.write("x,y,contour_id\n")
@@ -443,7 +444,7 @@ def export_zero_set(result: Result, path, *, level=0.0) -> ZeroSetSummary:
     ZeroSetSummary
     """
     if not isinstance(result, Result):
-        raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
+        raise InputTypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
     level = _check_level(level)
     ndim = result.grid.ndim
     if ndim == 3:
@@ -468,7 +469,7 @@ def export_zero_set(result: Result, path, *, level=0.0) -> ZeroSetSummary:
                               all(np.array_equal(r[0], r[-1]) for r in rings),
                               int(sum(len(r) for r in rings)), 0, len(rings),
                               _caps(np.asarray(result.value), result.grid, level))
-    raise ValueError(f"result must be 2-D (contours) or 3-D (surface mesh), got a {ndim}-D result "
+    raise InputError(f"result must be 2-D (contours) or 3-D (surface mesh), got a {ndim}-D result "
                      f"of shape {result.grid.shape}")
 
 

@@ -28,6 +28,7 @@ from matplotlib.patches import Circle, Patch
 
 from .grid import Grid
 from .result import Result, atomic_write
+from .errors import InputError, InputTypeError
 
 __all__ = ["plot_result", "plot_capture_region", "plot_slices", "default_slices", "slice_value",
            "axis_labels"]
@@ -41,25 +42,25 @@ CIRCLE_COLOR = "#1f77b4"
 
 def _check_result(result, ndims, what):
     if not isinstance(result, Result):
-        raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
+        raise InputTypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
     ndim = result.grid.ndim
     if ndim not in ndims:
         allowed = " or ".join(f"{n}-D" for n in ndims)
-        raise ValueError(f"{what} needs a {allowed} result, got a {ndim}-D result of shape "
+        raise InputError(f"{what} needs a {allowed} result, got a {ndim}-D result of shape "
                          f"{result.grid.shape}")
     value = np.asarray(result.value, dtype=np.float64)
     if not np.all(np.isfinite(value)):
-        raise ValueError("result value has non-finite entries (nan or inf); cannot plot it")
+        raise InputError("result value has non-finite entries (nan or inf); cannot plot it")
     return value
 
 
 def _check_png(path):
     path = Path(path)
     if path.suffix.lower() != ".png":
-        raise ValueError(f"figure path must end in .png, got {str(path)!r}")
+        raise InputError(f"figure path must end in .png, got {str(path)!r}")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
-        raise ValueError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
+        raise InputError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
     return path
 
 
@@ -67,9 +68,9 @@ def _check_number(name, value, positive=False):
     try:
         value = float(value)
     except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a number, got {value!r}") from None
+        raise InputTypeError(f"{name} must be a number, got {value!r}") from None
     if not math.isfinite(value) or (positive and value <= 0):
-        raise ValueError(f"{name} must be a finite number{' > 0' if positive else ''}, got {value!r}")
+        raise InputError(f"{name} must be a finite number{' > 0' if positive else ''}, got {value!r}")
     return value
 
 
@@ -80,9 +81,9 @@ def _check_pursuer(pursuer):
     try:
         items = [float(v) for v in pursuer]
     except (TypeError, ValueError):
-        raise TypeError(f"pursuer must be (x, y) or (x, y, heading_rad), got {pursuer!r}") from None
+        raise InputTypeError(f"pursuer must be (x, y) or (x, y, heading_rad), got {pursuer!r}") from None
     if len(items) not in (2, 3) or not all(math.isfinite(v) for v in items):
-        raise ValueError(f"pursuer must be 2 or 3 finite numbers (x, y[, heading_rad]), got {pursuer!r}")
+        raise InputError(f"pursuer must be 2 or 3 finite numbers (x, y[, heading_rad]), got {pursuer!r}")
     return items[0], items[1], (items[2] if len(items) == 3 else None)
 
 
@@ -98,7 +99,7 @@ def _names_units(result, state_names=None, units=None):
         names = [f"axis {k}" for k in range(grid.ndim)]
     names = [str(n) for n in names]
     if len(names) != grid.ndim:
-        raise ValueError(f"state_names must have {grid.ndim} entries, got {len(names)}: {names!r}")
+        raise InputError(f"state_names must have {grid.ndim} entries, got {len(names)}: {names!r}")
     units = units if units is not None else meta.get("units")
     if isinstance(units, dict):
         units = [units.get(n) for n in names]
@@ -106,7 +107,7 @@ def _names_units(result, state_names=None, units=None):
         units = [None] * grid.ndim
     units = list(units)
     if len(units) != grid.ndim:
-        raise ValueError(f"units must have {grid.ndim} entries, got {len(units)}: {units!r}")
+        raise InputError(f"units must have {grid.ndim} entries, got {len(units)}: {units!r}")
     units = [("rad" if u is None and _is_angle_axis(grid, k) else u) for k, u in enumerate(units)]
     return names, units
 
@@ -124,7 +125,7 @@ def default_slices(grid: Grid) -> tuple:
     ``2 pi``; otherwise four values evenly spaced over the axis, ends included.
     """
     if grid.ndim != 3:
-        raise ValueError(f"default_slices needs a 3-D grid, got {grid.ndim}-D")
+        raise InputError(f"default_slices needs a 3-D grid, got {grid.ndim}-D")
     lo, hi = grid.lo[2], grid.hi[2]
     if _is_angle_axis(grid, 2):
         return tuple(sorted(lo + (a - lo) % (2 * math.pi) for a in
@@ -142,7 +143,7 @@ def slice_value(value, grid: Grid, at: float) -> np.ndarray:
     """
     value = grid.check_values(value)
     if grid.ndim != 3:
-        raise ValueError(f"slice_value needs a 3-D grid, got {grid.ndim}-D")
+        raise InputError(f"slice_value needs a 3-D grid, got {grid.ndim}-D")
     at = _check_number("slice value", at)
     lo, dx, n = grid.lo[2], grid.spacing[2], grid.shape[2]
     u = (at - lo) / dx
@@ -152,7 +153,7 @@ def slice_value(value, grid: Grid, at: float) -> np.ndarray:
         i1, t = (i0 + 1) % n, u - math.floor(u)
     else:
         if not (-1e-9 <= u <= n - 1 + 1e-9):
-            raise ValueError(f"slice value {at!r} is outside the third axis [{lo}, {grid.hi[2]}]")
+            raise InputError(f"slice value {at!r} is outside the third axis [{lo}, {grid.hi[2]}]")
         u = min(max(u, 0.0), n - 1.0)
         i0 = min(int(math.floor(u)), n - 2)
         i1, t = i0 + 1, u - i0
@@ -221,7 +222,7 @@ def _validate_common(path, capture_radius, pursuer, capture_center, level, dpi):
     if capture_center is not None:
         c = _check_pursuer(capture_center)
         if c[2] is not None:
-            raise ValueError(f"capture_center must be (x, y), got {capture_center!r}")
+            raise InputError(f"capture_center must be (x, y), got {capture_center!r}")
         capture_center = c[:2]
     level = _check_number("level", level)
     dpi = _check_number("dpi", dpi, positive=True)
@@ -329,9 +330,9 @@ def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None,
     try:
         slices = [float(s) for s in np.atleast_1d(slices)]
     except (TypeError, ValueError):
-        raise TypeError(f"slices must be a sequence of numbers, got {slices!r}") from None
+        raise InputTypeError(f"slices must be a sequence of numbers, got {slices!r}") from None
     if not 1 <= len(slices) <= 9:
-        raise ValueError(f"slices must have 1 to 9 values, got {len(slices)}")
+        raise InputError(f"slices must have 1 to 9 values, got {len(slices)}")
     planes = [slice_value(value, grid, s) for s in slices]       # validates each value
 
     ncols = 2 if len(slices) > 1 else 1
@@ -384,13 +385,13 @@ def plot_result(result, path, **options) -> Path:
     3-D); a 1-D or higher-dimensional result raises ValueError.
     """
     if not isinstance(result, Result):
-        raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
+        raise InputTypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
     ndim = result.grid.ndim
     if ndim == 2:
         bad = sorted(set(options) & {"slices", "surface"})
         if bad:
-            raise TypeError(f"option(s) {', '.join(bad)} apply to 3-D results only; this result is 2-D")
+            raise InputTypeError(f"option(s) {', '.join(bad)} apply to 3-D results only; this result is 2-D")
         return plot_capture_region(result, path, **options)
     if ndim == 3:
         return plot_slices(result, path, **options)
-    raise ValueError(f"plot_result draws 2-D or 3-D results, got a {ndim}-D result of shape {result.grid.shape}")
+    raise InputError(f"plot_result draws 2-D or 3-D results, got a {ndim}-D result of shape {result.grid.shape}")

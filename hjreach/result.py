@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError
 from .grid import Grid
 
 __all__ = ["Result", "ResultFileError", "atomic_write", "boundary_touch", "json_default"]
@@ -35,7 +36,7 @@ REQUIRED_METADATA = ("game", "parameters", "scheme", "time_integrator", "cfl", "
                      "wall_time_s", "compile_time_s", "version")
 
 
-class ResultFileError(ValueError):
+class ResultFileError(InputError):
     """A file that is not a readable hjreach result."""
 
 
@@ -102,7 +103,7 @@ class Result:
         """Write the result as ``.npz`` (atomically); returns the path."""
         path = Path(path)
         if path.suffix != ".npz":
-            raise ValueError(f"result path must end in .npz, got {str(path)!r}")
+            raise InputError(f"result path must end in .npz, got {str(path)!r}")
         arrays = {
             "value": np.asarray(self.value),
             "periodic": np.array(self.grid.periodic, dtype=bool),
@@ -120,7 +121,7 @@ class Result:
         return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays), suffix=".npz.tmp")
 
     @classmethod
-    def load(cls, path) -> "Result":
+    def load(cls, path) -> Result:
         """Read a result written by :meth:`save`; raises :class:`ResultFileError` if the
         file is missing, corrupt or not an hjreach result."""
         path = Path(path)

@@ -24,6 +24,7 @@ from .dynamics import Dynamics
 from .grid import Grid
 from .kernels import bound_kernel, stage_kernel
 from .result import Result
+from .errors import InputError, InputTypeError
 
 __all__ = ["SolverSettings", "solve", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES"]
 
@@ -39,7 +40,7 @@ _STEP_LIMIT = 10_000_000
 
 def _choice(name, value, allowed):
     if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
+        raise InputError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -78,19 +79,19 @@ class SolverSettings:
         try:
             cfl = float(self.cfl)
         except (TypeError, ValueError):
-            raise ValueError(f"cfl must be a number in (0, 1], got {self.cfl!r}") from None
+            raise InputError(f"cfl must be a number in (0, 1], got {self.cfl!r}") from None
         if not (0.0 < cfl <= 1.0):
-            raise ValueError(f"cfl must be in (0, 1], got {self.cfl!r}")
+            raise InputError(f"cfl must be in (0, 1], got {self.cfl!r}")
         object.__setattr__(self, "cfl", cfl)
 
     @classmethod
-    def accuracy(cls, name: str, **kwargs) -> "SolverSettings":
+    def accuracy(cls, name: str, **kwargs) -> SolverSettings:
         """Named pairings of space and time order: low (upwind1 + rk1), medium (eno2 + rk2),
         high (eno3 + rk3), very_high (weno5 + rk3)."""
         table = {"low": ("upwind1", "rk1"), "medium": ("eno2", "rk2"), "high": ("eno3", "rk3"),
                  "very_high": ("weno5", "rk3")}
         if name not in table:
-            raise ValueError(f"accuracy must be one of {', '.join(table)}, got {name!r}")
+            raise InputError(f"accuracy must be one of {', '.join(table)}, got {name!r}")
         scheme, rk = table[name]
         return cls(scheme=scheme, time_integrator=rk, **kwargs)
 
@@ -136,13 +137,13 @@ def _post_step(new, old, obstacle, use_obstacle, hit, use_hit, t0, dt):
 def _check_array(name, arr, grid):
     arr = np.asarray(arr)
     if arr.shape != grid.shape:
-        raise ValueError(f"{name} must have the grid's shape {grid.shape}, got {arr.shape}")
+        raise InputError(f"{name} must have the grid's shape {grid.shape}, got {arr.shape}")
     if not np.issubdtype(arr.dtype, np.number):
-        raise TypeError(f"{name} must be numeric, got dtype {arr.dtype}")
+        raise InputTypeError(f"{name} must be numeric, got dtype {arr.dtype}")
     if np.isnan(arr).any():
-        raise ValueError(f"{name} contains NaN at {int(np.isnan(arr).sum())} grid node(s)")
+        raise InputError(f"{name} contains NaN at {int(np.isnan(arr).sum())} grid node(s)")
     if np.isinf(arr).any():
-        raise ValueError(f"{name} contains infinite values; use a signed distance")
+        raise InputError(f"{name} contains infinite values; use a signed distance")
     return arr
 
 
@@ -150,14 +151,14 @@ def _output_times(times, horizon):
     if times is None:
         return np.array([horizon])
     if isinstance(times, str):
-        raise ValueError(f"times must be None or a sequence of output times, got {times!r}")
+        raise InputError(f"times must be None or a sequence of output times, got {times!r}")
     t = np.asarray(times, dtype=np.float64).ravel()
     if t.size == 0 or not np.all(np.isfinite(t)):
-        raise ValueError(f"times must be a non-empty sequence of finite numbers, got {times!r}")
+        raise InputError(f"times must be a non-empty sequence of finite numbers, got {times!r}")
     if np.any(t <= 0) or np.any(t > horizon * (1 + 1e-12)):
-        raise ValueError(f"times must lie in (0, horizon={horizon}], got {t.tolist()}")
+        raise InputError(f"times must lie in (0, horizon={horizon}], got {t.tolist()}")
     if np.any(np.diff(t) <= 0):
-        raise ValueError(f"times must be strictly increasing, got {t.tolist()}")
+        raise InputError(f"times must be strictly increasing, got {t.tolist()}")
     if t[-1] < horizon:
         t = np.append(t, horizon)
     return t
@@ -165,28 +166,28 @@ def _output_times(times, horizon):
 
 def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol):
     if not isinstance(grid, Grid):
-        raise TypeError(f"grid must be an hjreach.Grid, got {type(grid).__name__}")
+        raise InputTypeError(f"grid must be an hjreach.Grid, got {type(grid).__name__}")
     if not isinstance(dynamics, Dynamics):
-        raise TypeError(f"dynamics must be an hjreach.Dynamics, got {type(dynamics).__name__}")
+        raise InputTypeError(f"dynamics must be an hjreach.Dynamics, got {type(dynamics).__name__}")
     if dynamics.ndim != grid.ndim:
-        raise ValueError(f"dynamics has {dynamics.ndim} states {dynamics.state_names} but the grid has "
+        raise InputError(f"dynamics has {dynamics.ndim} states {dynamics.state_names} but the grid has "
                          f"{grid.ndim} axes")
     if settings is None:
         settings = SolverSettings()
     if not isinstance(settings, SolverSettings):
-        raise TypeError(f"settings must be an hjreach.SolverSettings, got {type(settings).__name__}")
+        raise InputTypeError(f"settings must be an hjreach.SolverSettings, got {type(settings).__name__}")
     _choice("mode", mode, MODES)
     _choice("keep", keep, ("last", "all"))
     try:
         horizon = float(horizon)
     except (TypeError, ValueError):
-        raise ValueError(f"horizon must be a number > 0, got {horizon!r}") from None
+        raise InputError(f"horizon must be a number > 0, got {horizon!r}") from None
     if not (math.isfinite(horizon) and horizon > 0):
-        raise ValueError(f"horizon must be a finite number > 0, got {horizon}")
+        raise InputError(f"horizon must be a finite number > 0, got {horizon}")
     hw = stencils.HALF_WIDTH[settings.scheme]
     for k, n in enumerate(grid.shape):
         if n < 2 * hw + 1:
-            raise ValueError(f"grid axis {k} has {n} points but scheme {settings.scheme!r} needs at least "
+            raise InputError(f"grid axis {k} has {n} points but scheme {settings.scheme!r} needs at least "
                              f"{2 * hw + 1}")
     target = _check_array("target", target, grid)
     if obstacle is not None:
@@ -194,7 +195,7 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
     if convergence_tol is not None:
         convergence_tol = float(convergence_tol)
         if not convergence_tol > 0:
-            raise ValueError(f"convergence_tol must be > 0, got {convergence_tol}")
+            raise InputError(f"convergence_tol must be > 0, got {convergence_tol}")
     return settings, horizon, target, obstacle, convergence_tol
 
 

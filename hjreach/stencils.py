@@ -30,6 +30,7 @@ import numpy as np
 from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
+from .errors import InputError
 
 __all__ = ["SCHEMES", "HALF_WIDTH", "scheme_code", "derivatives", "weno_global_eps"]
 
@@ -47,7 +48,7 @@ def scheme_code(name: str) -> int:
     try:
         return SCHEMES[name][0]
     except KeyError:
-        raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {name!r}") from None
+        raise InputError(f"scheme must be one of {', '.join(SCHEMES)}, got {name!r}") from None
 
 
 @njit(cache=True)
@@ -531,9 +532,9 @@ def derivatives(values, grid, axis, scheme="weno5", weno_epsilon="local"):
     code = scheme_code(scheme)
     values = grid.check_values(values).astype(np.float64)
     if not 0 <= axis < grid.ndim:
-        raise ValueError(f"axis must be in 0..{grid.ndim - 1}, got {axis}")
+        raise InputError(f"axis must be in 0..{grid.ndim - 1}, got {axis}")
     if weno_epsilon not in ("local", "global"):
-        raise ValueError(f"weno_epsilon must be 'local' or 'global', got {weno_epsilon!r}")
+        raise InputError(f"weno_epsilon must be 'local' or 'global', got {weno_epsilon!r}")
     eps = -1.0
     if weno_epsilon == "global":
         eps = float(weno_global_eps(values, grid.spacing, grid.periodic)[axis])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .grid import Grid
+from .errors import InputError
 
 __all__ = ["ball", "cylinder", "box", "union", "intersection", "complement"]
 
@@ -19,12 +20,12 @@ def _axes(grid: Grid, axes, name="axes"):
         return tuple(range(grid.ndim))
     axes = tuple(int(a) for a in np.atleast_1d(axes))
     if not axes:
-        raise ValueError(f"{name} must name at least one axis, got {axes!r}")
+        raise InputError(f"{name} must name at least one axis, got {axes!r}")
     for a in axes:
         if not 0 <= a < grid.ndim:
-            raise ValueError(f"{name} entries must be in 0..{grid.ndim - 1}, got {a}")
+            raise InputError(f"{name} entries must be in 0..{grid.ndim - 1}, got {a}")
     if len(set(axes)) != len(axes):
-        raise ValueError(f"{name} must not repeat an axis, got {axes!r}")
+        raise InputError(f"{name} must not repeat an axis, got {axes!r}")
     return axes
 
 
@@ -33,9 +34,9 @@ def _vector(name, value, n):
     if arr.size == 1 and n > 1:
         arr = np.full(n, float(arr[0]))
     if arr.size != n:
-        raise ValueError(f"{name} must have {n} entries (one per axis used), got {arr.size}")
+        raise InputError(f"{name} must have {n} entries (one per axis used), got {arr.size}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+        raise InputError(f"{name} must be finite, got {arr.tolist()}")
     return arr
 
 
@@ -59,7 +60,7 @@ def ball(grid: Grid, center, radius: float, axes=None) -> np.ndarray:
     center = _vector("center", center, len(axes))
     radius = float(radius)
     if not (np.isfinite(radius) and radius > 0):
-        raise ValueError(f"radius must be a finite number > 0, got {radius}")
+        raise InputError(f"radius must be a finite number > 0, got {radius}")
     sq = np.zeros([1] * grid.ndim)
     for a, c in zip(axes, center):
         sq = sq + _offset(grid, a, c) ** 2
@@ -76,7 +77,7 @@ def box(grid: Grid, lo, hi, axes=None) -> np.ndarray:
     hi = _vector("hi", hi, len(axes))
     for k in range(len(axes)):
         if not lo[k] < hi[k]:
-            raise ValueError(f"box axis {axes[k]}: lo must be < hi, got lo={lo[k]}, hi={hi[k]}")
+            raise InputError(f"box axis {axes[k]}: lo must be < hi, got lo={lo[k]}, hi={hi[k]}")
     outside_sq = np.zeros([1] * grid.ndim)
     inside = np.full([1] * grid.ndim, -np.inf)
     for a, l, h in zip(axes, lo, hi):
@@ -90,11 +91,11 @@ def box(grid: Grid, lo, hi, axes=None) -> np.ndarray:
 
 def _same_shape(arrays):
     if not arrays:
-        raise ValueError("at least one set is needed")
+        raise InputError("at least one set is needed")
     arrays = [np.asarray(a) for a in arrays]
     for a in arrays[1:]:
         if a.shape != arrays[0].shape:
-            raise ValueError(f"sets must share one shape, got {arrays[0].shape} and {a.shape}")
+            raise InputError(f"sets must share one shape, got {arrays[0].shape} and {a.shape}")
     return arrays
 
 
