@@ -8,9 +8,9 @@ a temporary name and renamed when complete).
 
 Subcommands and the functions behind them:
 
-``run``       :func:`games.pipeline.run_pipeline` (the seed's Fig. 6.16 case end to end)
-``solve``     :func:`games.pipeline.run_scenario` on a preset, a game or a TOML scenario file
-``presets``   :data:`games.presets.PRESETS`
+``run``       :func:`games.run_job.run_pipeline` (the dissertation's Fig. 6.16 case end to end)
+``solve``     :func:`games.scenario.run_scenario` on a preset, a game or a TOML scenario file
+``presets``   :data:`games.scenario.PRESETS`
 ``mesh``      :func:`hjreach.mesh.export_zero_set`
 ``plot``      :func:`hjreach.plotting.plot_result`
 ``validate``  :func:`games.validate.validate_result`
@@ -21,8 +21,11 @@ Subcommands and the functions behind them:
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that creates its parser and sets
 ``func`` (a function of the parsed namespace returning the exit status), and append it to
-:data:`SUBCOMMANDS`.  Raise :class:`UsageError` (or ``ValueError``/``TypeError``) for user
-errors.
+:data:`SUBCOMMANDS`.  Raise :class:`UsageError` (or :class:`hjreach.InputError`) for user
+errors; anything else is a bug and keeps its traceback.
+
+Game options (``--v1``, ``--R``, ``--frame``, ...) are generated from the registered games'
+parameters (:attr:`games.base.Game.PARAMETERS`); no game is named here.
 """
 from __future__ import annotations
 
@@ -53,19 +56,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_number(text: str, name: str) -> float:
-    """A finite float, also written with ``pi`` (``pi``, ``2pi``, ``-0.5*pi``)."""
-    t = text.strip().lower()
-    try:
-        if t.endswith("pi"):
-            coef = t[:-2].rstrip("*").strip()
-            value = (float(coef) if coef not in ("", "+", "-") else float(coef + "1")) * math.pi
-        else:
-            value = float(t)
-    except ValueError:
-        raise UsageError(f"{name}: {text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise UsageError(f"{name}: {text!r} is not a finite number")
-    return value
+    """A finite float, also written with ``pi`` (``pi``, ``2pi``, ``-0.5*pi``):
+    :func:`hjreach.errors.parse_number`."""
+    from hjreach.errors import parse_number as parse
+
+    return parse(text, name)
 
 
 def positive(name: str):
@@ -149,44 +144,18 @@ def parse_list(name: str, allowed):
     return convert
 
 
-def _folder_of(path: str, option: str) -> str:
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UsageError(f"{option}: folder {folder!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise UsageError(f"{option}: folder {folder!r} is not writable")
-    if os.path.isdir(path):
-        raise UsageError(f"{option}: {path!r} is a folder")
-    return folder
-
-
 def check_output_path(path: str, suffix, option: str = "--out") -> str:
-    """Refuse an output path with the wrong suffix or in a folder that cannot be written.
+    """:func:`hjreach.outputs.check_output_path`: the suffix and a writable folder."""
+    from hjreach.outputs import check_output_path as check
 
-    ``suffix``: one suffix or a tuple of allowed suffixes (compared in lower case).
-    """
-    suffixes = (suffix,) if isinstance(suffix, str) else tuple(suffix)
-    if not path.lower().endswith(suffixes):
-        raise UsageError(f"{option} must end in {' or '.join(suffixes)}, got {path!r}")
-    _folder_of(path, option)
-    return path
+    return check(path, suffix, option)
 
 
 def check_output_dir(path: str, option: str = "--out") -> str:
-    """An output folder: existing and writable, or creatable (its parent writable)."""
-    absolute = os.path.abspath(path)
-    if os.path.exists(absolute):
-        if not os.path.isdir(absolute):
-            raise UsageError(f"{option}: {path!r} exists and is not a folder")
-        if not os.access(absolute, os.W_OK):
-            raise UsageError(f"{option}: folder {path!r} is not writable")
-        return path
-    parent = absolute
-    while not os.path.exists(parent):
-        parent = os.path.dirname(parent)
-    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
-        raise UsageError(f"{option}: cannot create folder {path!r} ({parent!r} is not a writable folder)")
-    return path
+    """:func:`hjreach.outputs.check_output_dir`: an existing writable or creatable folder."""
+    from hjreach.outputs import check_output_dir as check
+
+    return check(path, option)
 
 
 def load_result(path: str):
@@ -273,11 +242,56 @@ def _clean(obj):
 
 # --------------------------------------------------------------------------- solve
 
-#: Game-parameter options: option dest -> keyword of the game constructors.
-GAME_OPTIONS = {"v1": "v1", "v2": "v2", "R": "R", "R1": "R1", "R2": "R2", "w1_max": "w1_max",
-                "w2_max": "w2_max", "l": "l", "frame": "frame"}
-#: Options that set the pursuer (they replace a pursuer derived from the slipping robot).
-PURSUER_OPTIONS = ("v1", "R", "R1", "w1_max")
+def _game_parameters() -> dict:
+    """Every registered game's parameters by name: ``{name: [(game, Parameter), ...]}``."""
+    from games.base import GAMES, load_plugins
+
+    load_plugins()
+    out = {}
+    for game, cls in GAMES.items():
+        for par in cls.PARAMETERS:
+            out.setdefault(par.name, []).append((game, par))
+    return out
+
+
+def _parameter_type(option: str, specs):
+    """argparse type of a game-parameter option: a number checked against the bounds every
+    game that has the parameter agrees on (else against the game's own bounds later)."""
+    bounds = {(par.minimum, par.inclusive) for _, par in specs}
+
+    def convert(text):
+        value = parse_number(text, option)
+        if len(bounds) == 1:
+            minimum, inclusive = next(iter(bounds))
+            if minimum is not None and not (value >= minimum if inclusive else value > minimum):
+                raise UsageError(f"{option} must be {'>=' if inclusive else '>'} {minimum:g}, got {text!r}")
+        return value
+
+    return convert
+
+
+def add_game_options(p, exclude=(), only_game=None, defaults=None):
+    """One ``--name`` option per game parameter of the registered games (or of ``only_game``),
+    generated from :attr:`games.base.Game.PARAMETERS`; ``exclude`` leaves names out and
+    ``defaults`` (name -> value) goes into the help text."""
+    g = p.add_argument_group("game parameters (override the preset)" if only_game is None else "the game")
+    for name, specs in _game_parameters().items():
+        specs = [(game, par) for game, par in specs if only_game in (None, game)]
+        if not specs or name in exclude:
+            continue
+        option = "--" + name.replace("_", "-")
+        par = specs[0][1]
+        games = ", ".join(game for game, _ in specs)
+        text = "; ".join(dict.fromkeys(f"{q.help}" for _, q in specs))
+        if defaults and defaults.get(name) is not None:
+            text += f" (default {_fmt(defaults[name])})"
+        elif only_game is None:
+            text += f" [{games}]"
+        if par.choices is not None:
+            choices = list(dict.fromkeys(c for _, q in specs for c in (q.choices or ())))
+            g.add_argument(option, dest=name, choices=choices, help=text)
+        else:
+            g.add_argument(option, dest=name, type=_parameter_type(option, specs), help=text)
 
 
 def _add_numerics(p, horizon_help="time-to-go (s)"):
@@ -293,7 +307,9 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
 
 
 def _add_solve(subparsers):
-    from games.presets import GAMES, PRESETS
+    from games.base import GAMES
+    from games.scenario import PRESETS
+    from games.scenario_file import EXAMPLE
 
     p = subparsers.add_parser(
         "solve", help="compute the reach set of a preset, a game or a scenario file",
@@ -302,7 +318,7 @@ def _add_solve(subparsers):
                     f"Games: {', '.join(GAMES)}. Options override the preset or file.")
     p.add_argument("name", nargs="?", help="preset or game name (see `hjreach presets`)")
     p.add_argument("--scenario", metavar="FILE.toml", help="a whole problem in a TOML file "
-                   "(format: games/scenarios/example.toml)")
+                   f"(format: the example {EXAMPLE})")
     p.add_argument("--out", required=True, help="result file (.npz)")
     _add_numerics(p)
     mode = p.add_mutually_exclusive_group()
@@ -311,19 +327,8 @@ def _add_solve(subparsers):
     p.add_argument("--times", type=parse_times, help="extra output times (s), comma separated; keeps all")
     p.add_argument("--hitting-time", action="store_true", help="also store the time to capture per node")
     p.add_argument("--float32", action="store_true", help="store values in float32")
-    g = p.add_argument_group("game parameters (override the preset)")
-    g.add_argument("--v1", type=positive("--v1"), help="pursuer speed (m/s)")
-    g.add_argument("--v2", type=positive("--v2"), help="evader speed (m/s)")
-    g.add_argument("--R", type=positive("--R"), help="pursuer turning radius (m), Homicidal Chauffeur")
-    g.add_argument("--R1", type=positive("--R1"), help="pursuer turning radius (m), two cars")
-    g.add_argument("--R2", type=positive("--R2"), help="evader turning radius (m), two cars")
-    g.add_argument("--w1-max", dest="w1_max", type=nonnegative("--w1-max"),
-                   help="pursuer turn-rate bound (rad/s), two cars")
-    g.add_argument("--w2-max", dest="w2_max", type=nonnegative("--w2-max"),
-                   help="evader turn-rate bound (rad/s), two cars")
-    g.add_argument("--l", type=positive("--l"), help="capture radius (m)")
-    g.add_argument("--frame", choices=["pursuer", "evader"], help="two cars: whose frame the state uses")
-    s = p.add_argument_group("slipping pursuer (sets v1 and the pursuer's turn bound)")
+    add_game_options(p)
+    s = p.add_argument_group("slipping pursuer (sets the pursuer's speed and turn bound)")
     s.add_argument("--pursuer-speed", type=positive("--pursuer-speed"), metavar="V",
                    help="speed of the slipping robot (m/s)")
     s.add_argument("--friction", type=positive("--friction"), metavar="MU", help="friction coefficient")
@@ -335,8 +340,10 @@ def _add_solve(subparsers):
 def scenario_from_args(args):
     """``(scenario, pursuer_model, cfl)`` that a ``solve``-style namespace describes
     (validated, nothing solved)."""
-    from games.pipeline import load_scenario_file, with_slipping_pursuer
-    from games.presets import GAMES, get_preset
+    from games.base import get_game
+    from games.pursuers import with_slipping_pursuer
+    from games.scenario import get_preset
+    from games.scenario_file import load_scenario_file
 
     model, cfl = None, None
     if args.scenario is not None:
@@ -350,24 +357,26 @@ def scenario_from_args(args):
     else:
         scenario = get_preset(args.name)
     overrides = {}
-    allowed = set(GAMES[scenario.game].parameter_names)
-    for dest, key in GAME_OPTIONS.items():
-        value = getattr(args, dest, None)
+    cls = get_game(scenario.game)
+    allowed = set(cls.parameter_names)
+    for key in _game_parameters():
+        value = getattr(args, key, None)
         if value is None:
             continue
         if key not in allowed:
-            raise UsageError(f"--{dest.replace('_', '-')} does not apply to game {scenario.game} "
+            raise UsageError(f"--{key.replace('_', '-')} does not apply to game {scenario.game} "
                              f"(its parameters: {', '.join(sorted(allowed))})")
-        overrides[key] = value
+        overrides[key] = cls.check(key, value)
+    pursuer_options = cls.pursuer_parameters()
     speed, mu = getattr(args, "pursuer_speed", None), getattr(args, "friction", None)
     if (speed is None) != (mu is None):
         raise UsageError("--pursuer-speed and --friction go together (the slipping robot's speed and "
                          "the road's friction coefficient)")
     if speed is not None:
-        clash = [f"--{k.replace('_', '-')}" for k in PURSUER_OPTIONS if k in overrides]
+        clash = [f"--{k.replace('_', '-')}" for k in pursuer_options if k in overrides]
         if clash:
             raise UsageError(f"{', '.join(clash)} and --pursuer-speed/--friction both set the pursuer; give one")
-    if any(k in overrides for k in PURSUER_OPTIONS):
+    if any(k in overrides for k in pursuer_options):
         model = None                     # the pursuer is no longer the robot's equivalent
     if args.grid is not None:
         overrides["shape"] = args.grid[0] if len(args.grid) == 1 else args.grid
@@ -391,8 +400,8 @@ def scenario_from_args(args):
 
 
 def _cmd_solve(args) -> int:
-    from games.pipeline import run_scenario
-    from games.presets import DomainClippingWarning
+    from games.scenario import run_scenario
+    from hjreach.measures import DomainClippingWarning
 
     scenario, model, cfl = scenario_from_args(args)
     out = check_output_path(args.out, ".npz")
@@ -457,7 +466,7 @@ def _add_presets(subparsers):
 
 
 def _cmd_presets(args) -> int:
-    from games.presets import GAME_DEFAULTS, PRESETS
+    from games.scenario import PRESETS, game_defaults
 
     if args.json:
         print(json.dumps({name: s.to_dict() for name, s in PRESETS.items()}, indent=2))
@@ -466,7 +475,7 @@ def _cmd_presets(args) -> int:
     for name, s in PRESETS.items():
         print(f"{name:<{width}}  {s.game:<19} grid {'x'.join(map(str, s.shape)):<10} "
               f"T = {s.horizon:g} s  {s.description}")
-    print("games: " + ", ".join(f"{g} (default problem: {p})" for g, p in GAME_DEFAULTS.items()))
+    print("games: " + ", ".join(f"{g} (default problem: {p})" for g, p in game_defaults().items()))
     return 0
 
 
@@ -474,33 +483,37 @@ def _cmd_presets(args) -> int:
 
 
 def _add_run(subparsers):
-    from games.pipeline import RUN_DEFAULTS
-    from games.validate import PURSUERS
+    from games.base import get_game
+    from games.presets import RUN_JOB
+    from games.pursuers import PURSUERS
+    from games.run_job import RUN_DEFAULTS
+    from games.scenario import get_preset
 
     d = RUN_DEFAULTS
+    scenario = get_preset(RUN_JOB["preset"])
+    cls = get_game(scenario.game)
+    evader = ", ".join(f"{k} = {_fmt(v)}" for k, v in RUN_JOB["parameters"].items())
     p = subparsers.add_parser(
-        "run", help="the main job: the seed's Fig. 6.16 case end to end",
-        description="Derive the pursuer from the slipping robot (2 m/s on friction 0.3 by default), "
-                    "compute the two-cars reach tube against the evader (v2 = 2 m/s, R2 = 2 m, "
-                    "capture radius 0.48 m), save it, export its isosurface mesh, draw the figures "
+        "run", help=f"the main job: preset {RUN_JOB['preset']} with the slipping pursuer, end to end",
+        description=f"Derive the pursuer from the slipping robot ({d['speed_mps']:g} m/s on friction "
+                    f"{d['friction']:g} by default), compute the {cls.title} reach tube ({evader}), "
+                    "save it, export its isosurface mesh, draw the figures "
                     "and validate the set by closed-loop simulation with the kinematic and the "
                     "slipping pursuer. Defaults: grid " + "x".join(map(str, d["shape"])) +
                     f", horizon {d['horizon']:g} s, {d['scheme']} + {d['time_integrator']} "
                     "(about a minute on two cores); --grid, --domain and --horizon scale it up.")
     p.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
     _add_numerics(p, horizon_help=f"time-to-go (s), default {d['horizon']:g}")
-    g = p.add_argument_group("the game")
-    g.add_argument("--speed", type=positive("--speed"), help=f"robot (pursuer) speed, m/s (default {d['speed_mps']:g})")
-    g.add_argument("--friction", type=positive("--friction"), help=f"friction coefficient (default {d['friction']:g})")
-    g.add_argument("--v2", type=positive("--v2"), help=f"evader speed, m/s (default {d['v2']:g})")
-    g.add_argument("--R2", type=positive("--R2"), help=f"evader turning radius, m (default {d['R2']:g})")
-    g.add_argument("--l", type=positive("--l"), help=f"capture radius, m (default {d['l']:g})")
+    p.add_argument("--speed", type=positive("--speed"), help=f"robot (pursuer) speed, m/s (default {d['speed_mps']:g})")
+    p.add_argument("--friction", type=positive("--friction"), help=f"friction coefficient (default {d['friction']:g})")
+    add_game_options(p, exclude=cls.pursuer_parameters(), only_game=cls.name, defaults=RUN_JOB["parameters"])
     v = p.add_argument_group("validation")
     v.add_argument("--pursuers", type=parse_list("--pursuers", PURSUERS),
                    help=f"pursuer models, comma separated (default {','.join(d['pursuers'])})")
     v.add_argument("--samples", type=count("--samples"), help=f"states per side (default {d['samples']})")
     v.add_argument("--margin", type=nonnegative("--margin"), help=f"|V| margin (default {d['margin']:g})")
-    v.add_argument("--band", type=band("--band"), help=f"sampling band above the margin, or inf (default {d['band']:g})")
+    v.add_argument("--band", type=band("--band"),
+                   help=f"sampling band above the margin, or inf (default {d['band']:g})")
     v.add_argument("--seed", type=count("--seed", 0), help="random seed (default 0)")
     p.add_argument("--mesh", metavar="NAME", help=f"mesh file name in DIR: .stl, .ply, .obj or .glb "
                    f"(default {d['mesh']})")
@@ -510,14 +523,20 @@ def _add_run(subparsers):
 
 
 def _cmd_run(args) -> int:
-    from games.pipeline import RUN_DEFAULTS, default_run_scenario, format_run_summary, run_pipeline
+    from games.base import get_game
+    from games.presets import RUN_JOB
+    from games.run_job import RUN_DEFAULTS, default_run_scenario, format_run_summary, run_pipeline
+    from games.scenario import get_preset
     from hjreach.mesh import MESH_FORMATS
 
     out = check_output_dir(args.out)
     mesh = args.mesh or RUN_DEFAULTS["mesh"]
     if os.path.basename(mesh) != mesh or os.path.splitext(mesh)[1].lower() not in MESH_FORMATS:
         raise UsageError(f"--mesh must be a file name ending in {', '.join(MESH_FORMATS)}, got {mesh!r}")
-    options = dict(speed_mps=args.speed, friction=args.friction, v2=args.v2, R2=args.R2, l=args.l,
+    cls = get_game(get_preset(RUN_JOB["preset"]).game)
+    params = {k: getattr(args, k) for k in cls.parameter_names
+              if k not in cls.pursuer_parameters() and getattr(args, k, None) is not None}
+    options = dict(speed_mps=args.speed, friction=args.friction, **params,
                    shape=(args.grid[0] if args.grid and len(args.grid) == 1 else args.grid),
                    horizon=args.horizon, scheme=args.scheme,
                    time_integrator=None if args.rk is None else f"rk{args.rk}")
@@ -618,17 +637,15 @@ def _cmd_mesh(args) -> int:
 
 
 def _markers(result):
-    """``dict(capture_radius, pursuer, pursuer_label)`` for a result of a known game."""
-    from games.presets import GAMES
+    """Plot markers of the result's game (:meth:`games.base.Game.plot_markers`), or none
+    for a result of no registered game."""
+    from games.validate import game_from_result
+    from hjreach.errors import InputError
 
-    meta = result.metadata if isinstance(result.metadata, dict) else {}
-    params = meta.get("parameters") or {}
-    if meta.get("game") not in GAMES or "l" not in params:
+    try:
+        return game_from_result(result).plot_markers()
+    except InputError:
         return {}
-    if meta["game"] == "homicidal-chauffeur":            # pursuer heads +y in the game frame
-        return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, math.pi / 2))
-    label = "evader" if params.get("frame") == "evader" else "pursuer"
-    return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, 0.0), pursuer_label=label)
 
 
 def _add_plot(subparsers):
@@ -669,7 +686,8 @@ def _cmd_plot(args) -> int:
 
 
 def _add_validate(subparsers):
-    from games.validate import PURSUERS, STRATEGIES
+    from games.joint_play import STRATEGIES
+    from games.pursuers import PURSUERS
 
     p = subparsers.add_parser(
         "validate", help="check a reach set by closed-loop simulation",
@@ -677,7 +695,8 @@ def _add_validate(subparsers):
                     "play the game from each with the chosen pursuer against the optimal evader (both "
                     "steering by the value function) and report how often the outcome agrees with the "
                     "set: captured within the horizon inside, not captured within it outside (runs go "
-                    "on to --long-factor times the horizon). Also runs the seed's named starts.")
+                    "on to --long-factor times the horizon). Also runs the game's starts named in "
+                    "the dissertation.")
     p.add_argument("result", help="result file (.npz)")
     p.add_argument("--pursuer", choices=PURSUERS, default="kinematic",
                    help="pursuer model (default kinematic; slipping-* is the wheel-slip robot under "
@@ -704,7 +723,8 @@ def _add_validate(subparsers):
 
 
 def _cmd_validate(args) -> int:
-    from games.validate import format_validation, game_from_result, plot_validation, result_friction, validate_result
+    from games.pursuers import result_friction
+    from games.validate import format_validation, game_from_result, plot_validation, validate_result
 
     result = load_result(args.result)
     if args.plot is not None:
@@ -757,7 +777,10 @@ def _add_pursuer(subparsers):
 def _cmd_pursuer(args) -> int:
     from wmr.equivalent import equivalent_pursuer, max_lateral_force, min_turn_radius_esc, optimal_lateral_slip
 
-    eq = equivalent_pursuer(args.speed, args.friction)
+    try:
+        eq = equivalent_pursuer(args.speed, args.friction)
+    except ValueError as exc:            # wmr's checks of speed and friction
+        raise UsageError(str(exc)) from exc
     data = dict(speed_mps=eq.speed_mps, friction=eq.friction, max_lateral_force_N=max_lateral_force(eq.friction),
                 eta_opt_mps=optimal_lateral_slip(eq.speed_mps, eq.friction), radius_formula_m=eq.radius_m,
                 max_turn_rate_radps=eq.max_turn_rate_radps)
@@ -785,11 +808,11 @@ TABLE_KEYS = ("speed_mps", "friction", "max_lateral_force_N", "eta_opt_mps", "ra
 
 def _add_table(subparsers):
     p = subparsers.add_parser(
-        "table", help="the seed's Table I, recomputed",
+        "table", help="the dissertation's Table I, recomputed",
         description="Table I: the equivalent kinematic pursuer at 1, 2 and 3 m/s on friction 0.1 and "
                     "0.3: peak lateral force, optimal lateral slip, minimum radius by (6.6) and by a "
                     "closed-loop ESC sharpest turn (the slow column: about ten seconds in all), with "
-                    "the seed's printed radius.")
+                    "the dissertation's printed radius.")
     p.add_argument("--no-esc", action="store_true", help="leave out the closed-loop column (fast)")
     p.add_argument("--json", action="store_true", help="print a list of rows as JSON")
     p.set_defaults(func=_cmd_table)
@@ -804,7 +827,7 @@ def _cmd_table(args) -> int:
         return 0
     seed = {(r["speed_mps"], r["friction"]): r for r in SEED_TABLE_I}
     head = (f"{'v (m/s)':>7} {'mu':>4} {'max F3 (N)':>10} {'eta_opt (m/s)':>13} {'R (6.6) (m)':>11} "
-            f"{'R ESC (m)':>9} {'ESC/(6.6)':>9} {'seed R (m)':>10}")
+            f"{'R ESC (m)':>9} {'ESC/(6.6)':>9} {'printed R':>10}")
     print(head)
     print("-" * len(head))
     for r in rows:
@@ -814,7 +837,7 @@ def _cmd_table(args) -> int:
         esc_text = "-" if not math.isfinite(esc) else f"{esc:.3f}"
         print(f"{r['speed_mps']:7g} {r['friction']:4g} {r['max_lateral_force_N']:10.2f} {r['eta_opt_mps']:13.3f} "
               f"{r['radius_formula_m']:11.3f} {esc_text:>9} {ratio:>9} {s.get('radius_m', math.nan):10g}")
-    print("seed Table I prints eta_opt = 1.1 m/s at 3 m/s; a constant optimal slip angle gives 0.54 m/s, "
+    print("the dissertation's Table I prints eta_opt = 1.1 m/s at 3 m/s; a constant optimal slip angle gives 0.54 m/s, "
           "which reproduces its radii 8.8 and 2.9 m")
     return 0
 
@@ -895,8 +918,12 @@ SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_va
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from games.scenario_file import EXAMPLE
+
     parser = _Parser(prog=PROG, description="Level-set Hamilton-Jacobi-Isaacs reachability for "
-                                            "pursuit-evasion games, with a wheel-slip robot pursuer.")
+                                            "pursuit-evasion games, with a wheel-slip robot pursuer. "
+                                            f"Scenario file format: the example {EXAMPLE}. "
+                                            "--traceback (anywhere) shows the traceback of an input error.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in SUBCOMMANDS:
@@ -905,15 +932,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    Input errors (:class:`UsageError`, :class:`hjreach.InputError`) end it with one line on
+    stderr and status 2; with ``--traceback`` they show their traceback.  Any other
+    exception is a bug and is not caught.
+    """
+    from hjreach.errors import InputError
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    traceback = "--traceback" in argv
+    argv = [a for a in argv if a != "--traceback"]
     try:
         args = build_parser().parse_args(argv)
         return int(args.func(args) or 0)
-    except UsageError as exc:
-        msg = " ".join(str(exc).split())
-        print(f"{PROG}: error: {msg}", file=sys.stderr)
-        return EXIT_USAGE
-    except (ValueError, TypeError, MemoryError) as exc:
+    except (UsageError, InputError) as exc:
+        if traceback:
+            raise
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:

@@ -1,20 +1,31 @@
-"""Pursuit-evasion games for hjreach: the seed's chapter VI.
+"""Pursuit-evasion games for hjreach: the dissertation's chapter VI.
 
+* :mod:`games.base`: the :class:`~games.base.Game` contract every game follows and the
+  registry (:data:`~games.base.GAMES`); a new game is one file;
 * :mod:`games.homicidal_chauffeur`: the Homicidal Chauffeur (6.1), criterion (6.2)/(6.7) and
-  Isaacs' barrier;
+  Isaacs' barrier; :mod:`games.hc_sweep`: its bounded/unbounded sweep;
 * :mod:`games.two_cars`: the game of two cars (6.3) in the pursuer's or the evader's frame
   (ToolboxLS's Air3D);
-* :mod:`games.presets`: named problems (``air3d``, ``two-cars-fig6.16``, ``hc-limited``, ...)
-  and :func:`solve_preset`, with the domain boundary-touch check;
-* :mod:`games.simulate`: both players in the world frame, strategies and capture detection.
+* :mod:`games.scenario`: a problem as data (:class:`~games.scenario.Scenario`), the preset
+  registry and solving; :mod:`games.presets`: the built-in presets (data);
+  :mod:`games.scenario_file`: TOML scenario files;
+* :mod:`games.pursuers`: substituting the pursuer (the slipping robot's equivalent car) and
+  the validation pursuer models;
+* :mod:`games.simulate`: both players in the world frame, strategies and capture detection;
+* :mod:`games.validate` (with :mod:`~games.sampling`, :mod:`~games.joint_play`,
+  :mod:`~games.validation_report`): checking a set by closed-loop simulation;
+* :mod:`games.run_job`: the ``hjreach run`` job.
 """
+from .base import GAMES, Game, NamedStart, Parameter, get_game, load_plugins, make_game, register
 from .homicidal_chauffeur import HomicidalChauffeur, whole_plane_capture, whole_plane_capture_slip
-from .presets import GAMES, PRESETS, Scenario, get_preset, solve_preset, solve_scenario
-from .simulate import KinematicCar, HolonomicPlayer, simulate_game, simulate_from_state
 from .two_cars import TwoCars
+from .scenario import PRESETS, Scenario, get_preset, solve_preset, solve_scenario  # noqa: E402
+from . import presets  # noqa: E402,F401  (registers the built-in presets)
+from .simulate import KinematicCar, HolonomicPlayer, simulate_game, simulate_from_state  # noqa: E402
 
 __all__ = [
+    "Game", "Parameter", "NamedStart", "GAMES", "register", "get_game", "make_game", "load_plugins",
     "HomicidalChauffeur", "TwoCars", "whole_plane_capture", "whole_plane_capture_slip",
-    "GAMES", "PRESETS", "Scenario", "get_preset", "solve_preset", "solve_scenario",
+    "PRESETS", "Scenario", "get_preset", "solve_preset", "solve_scenario",
     "KinematicCar", "HolonomicPlayer", "simulate_game", "simulate_from_state",
 ]

@@ -1,4 +1,4 @@
-"""The Homicidal Chauffeur game (seed, section 6.1.1, equations (6.1), (6.2), (6.7)).
+"""The Homicidal Chauffeur game (the dissertation, section 6.1.1, equations (6.1), (6.2), (6.7)).
 
 A car-like pursuer with speed ``v1`` (m/s) and minimum turning radius ``R`` (m) chases a
 slower evader with speed ``v2 < v1`` that picks its direction freely at every instant.
@@ -11,7 +11,7 @@ sits at the origin and heads along ``+y``; ``+x`` is the pursuer's right.  The f
 right-handed, so counter-clockwise rotations are positive as usual.
 
 * Pursuer control ``phi`` in ``[-1, 1]``: turn rate ``(v1 / R) phi`` (rad/s), positive
-  **counter-clockwise**.  The seed (following Isaacs) counts ``phi`` positive clockwise, so
+  **counter-clockwise**.  The dissertation (following Isaacs) counts ``phi`` positive clockwise, so
   its (6.1) reads with ``-phi`` in place of our ``phi``; the Hamiltonian is the same.
 * Evader control ``psi``: its direction in the game frame, velocity
   ``v2 (sin psi, cos psi)``; ``psi = 0`` is the pursuer's heading, ``psi = pi/2`` its right.
@@ -37,7 +37,7 @@ equivalent pursuer's radius (6.6), ``R = M (v1^2 + eta^2) cos(theta) / max F3`` 
 it closes on the pursuer's axis and encloses the capture region, where (6.2) holds it ends
 first, so the closed form and the integration check each other.
 
-Notes on the seed: the caption of Fig. 6.15 refers to "(22)" for the criterion, which is
+Notes on the dissertation: the caption of Fig. 6.15 refers to "(22)" for the criterion, which is
 (6.2) (with the slip form (6.7)); and (6.1) counts ``phi`` clockwise (see above).
 """
 from __future__ import annotations
@@ -47,10 +47,10 @@ import math
 import numpy as np
 from numba import njit
 
-from hjreach import Dynamics
-from hjreach import targets as _targets
+from hjreach.errors import InputError
 
 from . import _checks
+from .base import Game, NamedStart, Parameter, check_role
 
 __all__ = [
     "HomicidalChauffeur",
@@ -102,7 +102,7 @@ def whole_plane_threshold(g: float) -> float:
     """
     g = _checks.number("g", g, positive=True)
     if not g < 1.0:
-        raise ValueError(f"g (speed ratio v2/v1) must be < 1, got {g!r}")
+        raise InputError(f"g (speed ratio v2/v1) must be < 1, got {g!r}")
     return math.sqrt(1.0 - g * g) + g * math.asin(g) - 1.0
 
 
@@ -234,19 +234,17 @@ def polygon_area(polygon) -> float:
 
 
 def _check_parameters(v1, v2, R, l):
-    v1 = _checks.number("v1", v1, positive=True)
-    v2 = _checks.number("v2", v2, positive=True)
-    R = _checks.number("R", R, positive=True)
-    l = _checks.number("l", l, positive=True)
+    check = HomicidalChauffeur.check
+    v1, v2, R, l = check("v1", v1), check("v2", v2), check("R", R), check("l", l)
     if not v1 > v2:
-        raise ValueError(f"v1 (pursuer speed) must be > v2 (evader speed), got v1={v1!r}, v2={v2!r}")
+        raise InputError(f"v1 (pursuer speed) must be > v2 (evader speed), got v1={v1!r}, v2={v2!r}")
     return v1, v2, R, l
 
 
 # --------------------------------------------------------------------------- game
 
 
-class HomicidalChauffeur(Dynamics):
+class HomicidalChauffeur(Game):
     """The Homicidal Chauffeur in the pursuer's frame (see the module docstring).
 
     Parameters
@@ -262,8 +260,22 @@ class HomicidalChauffeur(Dynamics):
     """
 
     name = "homicidal-chauffeur"
+    title = "Homicidal Chauffeur"
     state_names = ("x", "y")
-    parameter_names = ("v1", "v2", "R", "l")
+    state_units = ("m", "m")
+    PARAMETERS = (
+        Parameter("v1", "pursuer speed", "m/s", 2.0, minimum=0.0, player="pursuer"),
+        Parameter("v2", "evader speed", "m/s", 0.5, minimum=0.0, player="evader"),
+        Parameter("R", "pursuer turning radius", "m", 2.0, minimum=0.0, player="pursuer"),
+        Parameter("l", "capture radius", "m", 0.5, minimum=0.0),
+    )
+    default_preset = "hc-whole-plane"
+    named_starts = (
+        NamedStart("e0=[2,0] (dissertation Figs. 6.18-6.20)", (0.0, 0.0, 0.0), (2.0, 0.0, 0.0),
+                   dict(v1=1.0, v2=0.5, R=0.3, l=0.24), "capture (whole plane is capture)"),
+        NamedStart("e0=[0.5,0] (dissertation Figs. 6.21-6.23)", (0.0, 0.0, 0.0), (0.5, 0.0, 0.0),
+                   dict(v1=2.0, v2=1.5, R=1.3, l=0.24), "escape (against pure pursuit)"),
+    )
     bounds_depend_on_p = False
     control_bounds = ("pursuer: phi in [-1, 1], turn rate (v1/R) phi, + counter-clockwise; "
                       "evader: heading psi (rad) in the game frame, velocity v2 (sin psi, cos psi)")
@@ -288,21 +300,39 @@ class HomicidalChauffeur(Dynamics):
         return self.v2 / self.v1
 
     @property
+    def pursuer_speed(self) -> float:
+        return self.v1
+
+    @property
+    def evader_speed(self) -> float:
+        return self.v2
+
+    @property
     def pursuer_turn_rate(self) -> float:
         """Pursuer's turn-rate bound ``v1 / R`` (rad/s)."""
         return self.v1 / self.R
 
     @property
+    def evader_turn_rate(self) -> float:
+        """The evader picks its direction freely: ``inf``."""
+        return math.inf
+
+    @property
     def capture_radius(self) -> float:
         return self.l
+
+    @classmethod
+    def pursuer_overrides(cls, speed, turn_rate) -> dict:
+        """``v1`` and ``R = speed / turn_rate`` of a pursuer with this speed and turn bound."""
+        return {"v1": speed, "R": speed / turn_rate}
+
+    def plot_markers(self) -> dict:
+        """The capture circle and the pursuer at the origin heading ``+y``."""
+        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, math.pi / 2), pursuer_label="pursuer")
 
     def whole_plane_capture(self) -> bool:
         """Criterion (6.2) for these parameters."""
         return capture_margin(self.speed_ratio, self.l / self.R) > 0.0
-
-    def target(self, grid) -> np.ndarray:
-        """Capture disc ``sqrt(x^2 + y^2) - l`` on ``grid`` (negative inside)."""
-        return _targets.ball(grid, (0.0, 0.0), self.l, axes=(0, 1))
 
     # ------------------------------------------------------------------ controls
     def optimal_controls(self, x, p):
@@ -332,7 +362,7 @@ class HomicidalChauffeur(Dynamics):
             return np.array([[-1.0], [0.0], [1.0]])
         if role == "evader":
             return np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)[:, None]
-        raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
+        check_role(role)
 
     # ------------------------------------------------------------------ world frame
     def to_game(self, pursuer_pose, evader_pose) -> np.ndarray:
@@ -364,4 +394,4 @@ class HomicidalChauffeur(Dynamics):
             return u
         if role == "evader":
             return float(pursuer_pose[2]) - u
-        raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
+        check_role(role)

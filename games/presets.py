@@ -1,12 +1,9 @@
-"""Named problems (presets) of the seed's chapter VI, and solving them.
+"""The built-in presets: named problems of the dissertation's chapter VI, as data.
 
-A :class:`Scenario` is a whole reachability problem as data: the game and its parameters,
-the grid, the horizon, the mode and the numerical scheme.  :data:`PRESETS` maps names to
-scenarios; :func:`solve_preset` and :func:`solve_scenario` build the grid, game and target,
-call :func:`hjreach.solve`, record the game in the result's metadata and then check whether
-the computed set touches a non-periodic domain edge (the usual silent error of grid-based
-reachability).  A touch is reported as a :class:`DomainClippingWarning` and in
-``result.metadata["boundary_touch"]``.
+Each entry is a :class:`games.scenario.Scenario` registered in
+:data:`games.scenario.PRESETS` (the registry, lookup and solving live in
+:mod:`games.scenario`).  :data:`RUN_JOB` is the problem ``hjreach run`` solves by default.
+This module also re-exports the scenario names it used to define, for existing imports.
 
 Presets and the choices behind them
 -----------------------------------
@@ -17,12 +14,12 @@ Presets and the choices behind them
     preset uses WENO5 + TVD-RK3.)  The set lies inside that domain, and with equal speeds it
     has practically stopped growing by 2.1 s.
 ``two-cars-fig6.3``
-    The same game in the pursuer's frame (the seed's Fig. 6.3).  In this frame the set
+    The same game in the pursuer's frame (the dissertation's Fig. 6.3).  In this frame the set
     reaches ``|y| = 11.2`` m, past ToolboxLS's ``|y| <= 10``, so the domain is widened to
     ``[-6, 20] x [-14, 14]`` with the same spacing (51 x 56 x 50).
 ``two-cars-fig6.16``
     Fig. 6.16: ``v1 = v2 = 2`` m/s, ``R1 = 1.3`` m, ``R2 = 2`` m, ``l = 0.48`` m, pursuer's frame.
-    The seed gives no horizon.  With equal speeds the tube converges (an evader not caught
+    The dissertation gives no horizon.  With equal speeds the tube converges (an evader not caught
     early turns away for good); it stops growing by about 4 s, so the horizon is 5 s, the
     converged set.  It spans about ``-0.5 <= x <= 4.3``, ``|y| <= 2`` m; the domain
     ``[-3, 7] x [-4, 4]`` leaves at least 2 m on every side.
@@ -35,7 +32,7 @@ Presets and the choices behind them
     Section 6.1.1: ``v1 = 2``, ``v2 = 0.5`` m/s, ``R = 2`` m, ``l = 0.5`` m.  Criterion (6.2)
     holds, so the tube grows until it fills any bounded domain and the touch report is then
     expected.  The domain must leave room for the pursuer's swerve: on ``[-5, 5]^2`` the tube
-    stalls at a third of the domain, and the time to capture from the seed's Fig. 6.2 start
+    stalls at a third of the domain, and the time to capture from the dissertation's Fig. 6.2 start
     (evader 1 m behind the pursuer, about 9.3 s) only stops changing at ``[-10, 10]^2``.  The
     horizon of 12 s covers that start and fills the domain.
 ``hc-limited``
@@ -48,184 +45,35 @@ Presets and the choices behind them
 from __future__ import annotations
 
 import math
-import warnings
-from dataclasses import dataclass, field, fields, replace
-from types import MappingProxyType
-from typing import Mapping
 
-import numpy as np
+from hjreach.measures import DomainClippingWarning, check_boundary, reach_along, subcell_volume  # noqa: F401
 
-import hjreach
+from .base import GAMES, make_game  # noqa: F401
+from .scenario import (  # noqa: F401
+    PRESET_FRICTION,
+    PRESETS,
+    SOLVE_OPTIONS,
+    Scenario,
+    game_defaults,
+    get_preset,
+    list_presets,
+    register_preset,
+    solve_preset,
+    solve_scenario,
+)
 
-from .homicidal_chauffeur import HomicidalChauffeur
-from .two_cars import TwoCars
+__all__ = ["PRESETS", "RUN_JOB", "GAME_DEFAULTS", "Scenario", "get_preset", "list_presets", "solve_preset",
+           "solve_scenario"]
 
-__all__ = [
-    "GAMES",
-    "PRESETS",
-    "Scenario",
-    "DomainClippingWarning",
-    "make_game",
-    "get_preset",
-    "list_presets",
-    "solve_scenario",
-    "solve_preset",
-    "check_boundary",
-    "hc_sweep",
-    "subcell_volume",
-    "reach_along",
-    "format_hc_sweep",
-]
-
-#: Game registry: name -> Dynamics class (constructed with keyword parameters).
-GAMES = {"homicidal-chauffeur": HomicidalChauffeur, "two-cars": TwoCars}
-
-#: Keyword pairs of which a game accepts only one (a turn bound as a rate or a radius).
-_ALTERNATIVES = {"R1": "w1_max", "w1_max": "R1", "R2": "w2_max", "w2_max": "R2"}
-
-#: Keywords of :func:`solve_scenario` that :func:`solve_preset` passes through.
-SOLVE_OPTIONS = ("settings", "progress", "times", "keep", "convergence_tol", "hitting_time",
-                 "obstacle", "max_steps", "warn")
-
-
-class DomainClippingWarning(UserWarning):
-    """The computed set reaches a non-periodic edge of the domain."""
-
-
-def make_game(game: str, parameters: Mapping):
-    """Construct game ``game`` (a :data:`GAMES` name) from keyword ``parameters``."""
-    if game not in GAMES:
-        raise ValueError(f"game must be one of {', '.join(GAMES)}, got {game!r}")
-    cls = GAMES[game]
-    unknown = sorted(set(parameters) - set(cls.parameter_names))
-    if unknown:
-        raise ValueError(f"unknown parameter(s) {', '.join(unknown)} for game {game}; "
-                         f"allowed: {', '.join(cls.parameter_names)}")
-    return cls(**dict(parameters))
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """A reachability problem as data.
-
-    Parameters
-    ----------
-    name : str
-        Preset name (or a label).
-    game : str
-        A :data:`GAMES` name.
-    parameters : mapping
-        Keyword parameters of the game (see its class).
-    lo, hi, shape, periodic : sequences
-        The grid (see :class:`hjreach.Grid`), in the game's state order.
-    horizon : float
-        Time-to-go (s) the set is computed to.
-    mode : {"brt", "brs"}
-        Tube or set.
-    scheme, time_integrator : str
-        Spatial scheme and TVD Runge-Kutta order (see :class:`hjreach.SolverSettings`).
-    description : str
-    """
-
-    name: str
-    game: str
-    parameters: Mapping
-    lo: tuple
-    hi: tuple
-    shape: tuple
-    periodic: tuple
-    horizon: float
-    mode: str = "brt"
-    scheme: str = "weno5"
-    time_integrator: str = "rk3"
-    description: str = ""
-    _dynamics: object = field(default=None, init=False, repr=False, compare=False)
-    _grid: object = field(default=None, init=False, repr=False, compare=False)
-
-    def __post_init__(self):
-        params = MappingProxyType(dict(self.parameters))
-        object.__setattr__(self, "parameters", params)
-        dyn = make_game(self.game, params)
-        ndim = dyn.ndim
-        shape = self.shape
-        if isinstance(shape, (int, np.integer)) and not isinstance(shape, bool):
-            shape = (int(shape),) * ndim
-        for key, value in (("shape", shape), ("lo", self.lo), ("hi", self.hi), ("periodic", self.periodic)):
-            if np.ndim(value) != 1 or len(value) != ndim:
-                raise ValueError(f"{key} must have {ndim} entries ({', '.join(dyn.state_names)}) for game "
-                                 f"{self.game}, got {value!r}")
-        grid = hjreach.Grid(self.lo, self.hi, shape, self.periodic)
-        if grid.ndim != ndim:
-            raise ValueError(f"the grid has {grid.ndim} axes but game {self.game} has {ndim} states "
-                             f"({', '.join(dyn.state_names)})")
-        try:
-            horizon = float(self.horizon)
-        except (TypeError, ValueError):
-            raise TypeError(f"horizon must be a number of seconds, got {self.horizon!r}") from None
-        if not (math.isfinite(horizon) and horizon > 0):
-            raise ValueError(f"horizon must be a finite number > 0, got {self.horizon!r}")
-        if self.mode not in hjreach.MODES:
-            raise ValueError(f"mode must be one of {', '.join(hjreach.MODES)}, got {self.mode!r}")
-        hjreach.SolverSettings(scheme=self.scheme, time_integrator=self.time_integrator)
-        for name, value in (("lo", grid.lo), ("hi", grid.hi), ("shape", grid.shape),
-                            ("periodic", grid.periodic), ("horizon", horizon),
-                            ("_dynamics", dyn), ("_grid", grid)):
-            object.__setattr__(self, name, value)
-
-    # ------------------------------------------------------------------ building
-    @property
-    def dynamics(self):
-        """The game object (validated on construction)."""
-        return self._dynamics
-
-    @property
-    def grid(self) -> hjreach.Grid:
-        return self._grid
-
-    def settings(self, **kwargs) -> hjreach.SolverSettings:
-        """Solver settings with this scenario's scheme and integrator (``kwargs`` add e.g. ``cfl``)."""
-        return hjreach.SolverSettings(scheme=self.scheme, time_integrator=self.time_integrator, **kwargs)
-
-    def build(self):
-        """``(grid, dynamics, target, horizon)`` ready for :func:`hjreach.solve`."""
-        return self._grid, self._dynamics, self._dynamics.target(self._grid), self.horizon
-
-    def replace(self, **overrides) -> "Scenario":
-        """A copy with scenario fields (``lo``, ``hi``, ``shape``, ``periodic``, ``horizon``,
-        ``mode``, ``scheme``, ``time_integrator``, ``name``, ``description``) or game
-        parameters replaced.  Giving ``R1`` drops a preset's ``w1_max`` and vice versa."""
-        own = {f.name for f in fields(self) if f.init and f.name not in ("game", "parameters")}
-        allowed = set(GAMES[self.game].parameter_names)
-        unknown = sorted(set(overrides) - own - allowed)
-        if unknown:
-            raise TypeError(f"unknown override(s) {', '.join(unknown)} for a {self.game} scenario; "
-                            f"allowed: {', '.join(sorted(own | allowed))}")
-        params = dict(self.parameters)
-        for key in sorted(overrides.keys() & allowed):
-            alt = _ALTERNATIVES.get(key)
-            if alt in overrides:
-                raise ValueError(f"give either {key} or {alt}, not both "
-                                 f"(got {key}={overrides[key]!r}, {alt}={overrides[alt]!r})")
-            params.pop(alt, None)
-            params[key] = overrides[key]
-        changes = {k: v for k, v in overrides.items() if k in own}
-        return replace(self, parameters=params, **changes)
-
-    def to_dict(self) -> dict:
-        """JSON-friendly description (for metadata and scenario files)."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
-        out["parameters"] = dict(self.parameters)
-        for k in ("lo", "hi", "shape", "periodic"):
-            out[k] = list(out[k])
-        return out
-
-
-# --------------------------------------------------------------------------- presets
+#: Friction coefficient of the slipping robot behind presets whose pursuer is the
+#: dissertation's equivalent kinematic pursuer (Table I: 2 m/s on mu 0.3 gives R = 1.3 m;
+#: 3 m/s on mu 0.1 gives R = 8.8 m).
+_FRICTION = {"two-cars-fig6.16": 0.3, "two-cars-fig6.17": 0.1, "hc-limited": 0.3}
 
 _TWO_PI = 2.0 * math.pi
 _AIR3D = dict(v1=5.0, v2=5.0, w1_max=1.0, w2_max=1.0, l=5.0)
 
-PRESETS = MappingProxyType({s.name: s for s in (
+for _s in (
     Scenario("air3d", "two-cars", {**_AIR3D, "frame": "evader"},
              lo=(-6.0, -10.0, 0.0), hi=(20.0, 10.0, _TWO_PI), shape=(51, 40, 50),
              periodic=(False, False, True), horizon=2.8,
@@ -234,299 +82,65 @@ PRESETS = MappingProxyType({s.name: s for s in (
     Scenario("two-cars-fig6.3", "two-cars", {**_AIR3D, "frame": "pursuer"},
              lo=(-6.0, -14.0, 0.0), hi=(20.0, 14.0, _TWO_PI), shape=(51, 56, 50),
              periodic=(False, False, True), horizon=2.8,
-             description="seed Fig. 6.3: the air3d numbers in the pursuer's frame"),
+             description="dissertation Fig. 6.3: the air3d numbers in the pursuer's frame"),
     Scenario("two-cars-fig6.16", "two-cars",
              dict(v1=2.0, v2=2.0, R1=1.3, R2=2.0, l=0.48, frame="pursuer"),
              lo=(-3.0, -4.0, 0.0), hi=(7.0, 4.0, _TWO_PI), shape=(61, 49, 40),
              periodic=(False, False, True), horizon=5.0,
-             description="seed Fig. 6.16: slipping pursuer at 2 m/s on mu 0.3 (R1 = 1.3 m) "
+             description="dissertation Fig. 6.16: slipping pursuer at 2 m/s on mu 0.3 (R1 = 1.3 m) "
                          "vs evader 2 m/s, R2 = 2 m, l = 0.48 m"),
     Scenario("two-cars-fig6.17", "two-cars",
              dict(v1=3.0, v2=2.0, R1=8.8, R2=2.0, l=0.48, frame="pursuer"),
              lo=(-3.0, -4.0, 0.0), hi=(7.0, 4.0, _TWO_PI), shape=(61, 49, 40),
              periodic=(False, False, True), horizon=4.0,
-             description="seed Fig. 6.17: slipping pursuer at 3 m/s on mu 0.1 (R1 = 8.8 m) "
+             description="dissertation Fig. 6.17: slipping pursuer at 3 m/s on mu 0.1 (R1 = 8.8 m) "
                          "vs evader 2 m/s, R2 = 2 m, l = 0.48 m"),
     Scenario("hc-whole-plane", "homicidal-chauffeur", dict(v1=2.0, v2=0.5, R=2.0, l=0.5),
              lo=(-10.0, -10.0), hi=(10.0, 10.0), shape=(201, 201), periodic=(False, False), horizon=12.0,
-             description="seed 6.1.1: v1 = 2, v2 = 0.5 m/s, R = 2 m, l = 0.5 m; (6.2) holds, "
+             description="dissertation 6.1.1: v1 = 2, v2 = 0.5 m/s, R = 2 m, l = 0.5 m; (6.2) holds, "
                          "the whole plane is capture"),
     Scenario("hc-limited", "homicidal-chauffeur", dict(v1=2.0, v2=1.5, R=1.3, l=0.24),
              lo=(-0.8, -0.8), hi=(0.8, 0.8), shape=(161, 161), periodic=(False, False), horizon=1.5,
-             description="seed Fig. 6.15: v1 = 2, v2 = 1.5 m/s, R = 1.3 m, l = 0.24 m; (6.2) fails, "
+             description="dissertation Fig. 6.15: v1 = 2, v2 = 1.5 m/s, R = 1.3 m, l = 0.24 m; (6.2) fails, "
                          "a bounded capture region"),
-)})
-
-#: Which preset a bare game name stands for (its default problem).
-GAME_DEFAULTS = {"homicidal-chauffeur": "hc-whole-plane", "two-cars": "two-cars-fig6.16"}
+):
+    register_preset(_s, friction=_FRICTION.get(_s.name))
 
 
-def list_presets() -> list:
-    """Preset names, in registry order."""
-    return list(PRESETS)
+#: The problem of ``hjreach run`` (see :mod:`games.run_job`): a preset, the slipping robot
+#: that replaces its pursuer (speed and friction), and scenario fields and game parameters
+#: that override the preset's.
+#:
+#: Grid, domain and horizon are chosen for a run of about a minute on two cores including
+#: the first-run compilation (measured: 3 s of solving, 15 s of compiling, 30 s of
+#: validation): 51 x 49 x 40 nodes (spacing about 0.15 m and 0.16 rad, three cells per
+#: capture radius) on ``[-1.5, 6] x [-3.5, 3.5] x [0, 2 pi)``, which holds the set (it spans
+#: about ``x in [-0.5, 4.8]``, ``|y| <= 2.5``) with room for outside samples; horizon 3 s, by
+#: which the tube has converged (its volume changes by less than 0.1 % over the last
+#: 0.75 s: with equal speeds an evader not caught within about 2.5 s is never caught).
+#: WENO5 + TVD-RK3, the solver's default accuracy.
+RUN_JOB = dict(
+    preset="two-cars-fig6.16", name="run-fig6.16", speed_mps=2.0, friction=0.3,
+    parameters=dict(v2=2.0, R2=2.0, l=0.48, frame="pursuer"),
+    lo=(-1.5, -3.5, 0.0), hi=(6.0, 3.5, _TWO_PI), shape=(51, 49, 40),
+    horizon=3.0, scheme="weno5", time_integrator="rk3",
+    description="hjreach run: the dissertation's Fig. 6.16, two cars with the slipping pursuer's "
+                "equivalent kinematic car",
+)
+
+#: Which preset a bare game name stands for (its default problem), for the built-in games.
+GAME_DEFAULTS = game_defaults()
 
 
-def get_preset(name: str) -> Scenario:
-    """The scenario of preset ``name``; a bare game name gives that game's default problem."""
-    if name in PRESETS:
-        return PRESETS[name]
-    if name in GAME_DEFAULTS:
-        return replace(PRESETS[GAME_DEFAULTS[name]], name=name)
-    raise ValueError(f"unknown preset or game {name!r}; presets: {', '.join(PRESETS)}; "
-                     f"games: {', '.join(GAMES)}")
+def hc_sweep(*args, **kwargs):
+    """:func:`games.hc_sweep.hc_sweep` (kept here for existing imports)."""
+    from .hc_sweep import hc_sweep as sweep
 
-
-# --------------------------------------------------------------------------- solving
-
-
-def check_boundary(result, state_names=None, warn: bool = True) -> list:
-    """Report where ``result``'s set touches a non-periodic domain edge.
-
-    Returns a list of ``{"axis": k, "name": state, "side": "lo" | "hi"}`` (also stored in
-    ``result.metadata["boundary_touch"]``) and, if ``warn`` and the list is not empty,
-    issues a :class:`DomainClippingWarning` naming them.
-    """
-    names = state_names or result.metadata.get("state_names") or [f"axis {k}" for k in range(result.grid.ndim)]
-    touches = [{"axis": int(k), "name": str(names[k]), "side": side} for k, side in result.boundary_touch()]
-    result.metadata["boundary_touch"] = touches
-    if touches and warn:
-        where = ", ".join(f"{t['name']} {t['side']} (axis {t['axis']}, "
-                          f"{t['name']} = {result.grid.lo[t['axis']] if t['side'] == 'lo' else result.grid.hi[t['axis']]:g})"
-                          for t in touches)
-        warnings.warn(f"the computed set touches the domain boundary at {where}: it may be clipped; "
-                      "enlarge the domain or shorten the horizon", DomainClippingWarning, stacklevel=3)
-    return touches
-
-
-def solve_scenario(scenario: Scenario, *, settings=None, progress=None, times=None, keep="last",
-                   convergence_tol=None, hitting_time=False, obstacle=None, max_steps=None,
-                   warn: bool = True):
-    """Solve ``scenario`` with :func:`hjreach.solve` and check the domain boundary.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    settings : hjreach.SolverSettings, optional
-        Default: the scenario's scheme and integrator with the solver's default CFL.
-    progress, times, keep, convergence_tol, hitting_time, obstacle, max_steps
-        Passed to :func:`hjreach.solve`.
-    warn : bool
-        Warn (:class:`DomainClippingWarning`) when the set touches the domain boundary.
-
-    Returns
-    -------
-    hjreach.Result
-        ``metadata`` holds ``game``, ``parameters``, ``preset``, ``scenario`` and
-        ``boundary_touch``.
-    """
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
-    grid, dyn, target, horizon = scenario.build()
-    if settings is None:
-        settings = scenario.settings()
-    extra = {} if max_steps is None else {"max_steps": max_steps}
-    result = hjreach.solve(grid, dyn, target, horizon, settings=settings, mode=scenario.mode,
-                           obstacle=obstacle, times=times, keep=keep, convergence_tol=convergence_tol,
-                           hitting_time=hitting_time, progress=progress,
-                           metadata={"game": scenario.game, "parameters": dyn.parameters(),
-                                     "preset": scenario.name, "scenario": scenario.to_dict()},
-                           **extra)
-    check_boundary(result, dyn.state_names, warn=warn)
-    return result
-
-
-def subcell_volume(grid, value, subdivisions: int = 8) -> float:
-    """Measure of ``{V <= 0}`` for the multilinear interpolant of ``value``.
-
-    Every grid cell is sampled at ``subdivisions`` points per axis (cell-centred), the
-    interpolant is evaluated there and the samples with ``V <= 0`` are counted.  Unlike the
-    node count of :meth:`hjreach.Result.volume`, whose staircase error is of the order of one
-    cell layer over the set's surface and changes erratically with the grid, this measure
-    follows the sub-cell position of the zero level and converges smoothly under refinement.
-
-    Parameters
-    ----------
-    grid : hjreach.Grid
-    value : ndarray, grid shape
-    subdivisions : int
-        Samples per cell and axis, ``>= 1``.
-
-    Returns
-    -------
-    float
-        Volume (area) in the grid's units.
-    """
-    k = int(subdivisions)
-    if k < 1:
-        raise ValueError(f"subdivisions must be an integer >= 1, got {subdivisions!r}")
-    V = np.asarray(grid.check_values(value), dtype=np.float64)
-    for ax, per in enumerate(grid.periodic):
-        if per:
-            V = np.concatenate([V, np.take(V, [0], axis=ax)], axis=ax)
-    offs = (np.arange(k) + 0.5) / k
-
-    def upsample(a, axis):
-        lo = np.take(a, range(a.shape[axis] - 1), axis=axis)
-        hi = np.take(a, range(1, a.shape[axis]), axis=axis)
-        lo, hi = np.expand_dims(lo, axis + 1), np.expand_dims(hi, axis + 1)
-        shape = [1] * (a.ndim + 1)
-        shape[axis + 1] = k
-        o = offs.reshape(shape)
-        out = lo * (1.0 - o) + hi * o
-        new_shape = list(a.shape)
-        new_shape[axis] = (a.shape[axis] - 1) * k
-        return out.reshape(new_shape)
-
-    count = 0
-    for i in range(V.shape[0] - 1):
-        slab = upsample(V[i:i + 2], 0)
-        for ax in range(1, V.ndim):
-            slab = upsample(slab, ax)
-        count += int(np.count_nonzero(slab <= 0))
-    return count / k ** V.ndim * grid.cell_volume
-
-
-def reach_along(grid, value, direction, origin=None, step: float = None) -> float:
-    """Distance from ``origin`` along ``direction`` to where the set ``V <= 0`` ends.
-
-    ``V`` is interpolated (multilinearly) along the ray and the first crossing from
-    ``V <= 0`` to ``V > 0`` is located by linear interpolation between samples.
-
-    Parameters
-    ----------
-    grid : hjreach.Grid
-    value : ndarray, grid shape
-    direction : array_like, shape (ndim,)
-        Ray direction (normalised here).
-    origin : array_like, optional
-        Ray start, inside the set (default: the origin).
-    step : float, optional
-        Sample spacing along the ray (default: a tenth of the smallest grid spacing).
-
-    Returns
-    -------
-    float
-        The distance, or ``nan`` if the origin is outside the set or the ray leaves the
-        domain before the set ends.
-    """
-    d = np.asarray(direction, dtype=np.float64)
-    d = d / np.linalg.norm(d)
-    o = np.zeros(grid.ndim) if origin is None else np.asarray(origin, dtype=np.float64)
-    h = min(grid.spacing) / 10 if step is None else float(step)
-    span = max(hi - lo for hi, lo in zip(grid.hi, grid.lo))
-    s = np.arange(0.0, 2 * span, h)
-    pts = o[None, :] + s[:, None] * d[None, :]
-    inside_domain = np.all([(p >= lo) & (p <= hi) | per for p, lo, hi, per in
-                            zip(pts.T, grid.lo, grid.hi, grid.periodic)], axis=0)
-    n = int(np.argmin(inside_domain)) if not inside_domain.all() else len(s)
-    v = grid.interpolate(value, pts[:n])
-    if v[0] > 0:
-        return math.nan
-    out = np.nonzero(v > 0)[0]
-    if len(out) == 0:
-        return math.nan
-    j = out[0]
-    return float(s[j - 1] + h * v[j - 1] / (v[j - 1] - v[j]))
-
-
-def hc_sweep(pairs, *, v1: float = 1.0, l: float = 0.25, half_width: float = 2.0, shape: int = 161,
-             horizons=(3.0, 6.0), scheme: str = "weno5", time_integrator: str = "rk3",
-             growth_tol: float = 0.02, progress=None) -> list:
-    """Tell bounded from unbounded Homicidal Chauffeur capture regions over parameter pairs.
-
-    For each ``(g, l/R)`` the tube is computed on ``[-half_width, half_width]^2`` with
-    ``v1``, ``v2 = g v1``, capture radius ``l`` and ``R = l / (l/R)``, and its area is taken
-    at the two ``horizons``.  The region is called *bounded* when it grew by less than
-    ``growth_tol`` (relative) between them without touching the domain edge, *unbounded*
-    otherwise.  Criterion (6.2) and Isaacs' barrier (:func:`isaacs_capture_region`) give the
-    predictions to compare with.
-
-    Parameters
-    ----------
-    pairs : iterable of (float, float)
-        ``(g, l/R)`` with ``0 < g < 1``, ``l/R > 0``.
-    v1, l : float
-        Pursuer speed (m/s) and capture radius (m) shared by all pairs.
-    half_width : float
-        Half side of the square domain (m).
-    shape : int
-        Points per axis.
-    horizons : (float, float)
-        The two time-to-go values (s) compared, increasing.
-    scheme, time_integrator : str
-    growth_tol : float
-        Relative area growth below which the region counts as converged.
-    progress : callable(row), optional
-        Called with each finished row.
-
-    Returns
-    -------
-    list of dict
-        Per pair: ``g``, ``l_over_R``, ``R``, ``margin`` (``l/R`` minus the (6.2) threshold),
-        ``criterion`` ("whole plane" or "limited"), ``area_t1``, ``area_t2``, ``growth``,
-        ``touches``, ``verdict`` ("unbounded" or "bounded"), ``agrees`` (verdict matches
-        (6.2)), ``barrier_area`` and ``barrier_reach`` (None where the barrier does not
-        close), ``reach`` (how far ahead of the pursuer, along ``+y``, the computed region
-        reaches; ``nan`` if it leaves the domain).
-    """
-    from .homicidal_chauffeur import capture_margin, isaacs_capture_region, polygon_area
-
-    t1, t2 = (float(t) for t in horizons)
-    if not 0 < t1 < t2:
-        raise ValueError(f"horizons must be two increasing times > 0, got {horizons!r}")
-    rows = []
-    for g, l_over_R in pairs:
-        margin = capture_margin(g, l_over_R)
-        R = l / l_over_R
-        sc = Scenario("hc-sweep", "homicidal-chauffeur", dict(v1=v1, v2=g * v1, R=R, l=l),
-                      lo=(-half_width, -half_width), hi=(half_width, half_width), shape=shape,
-                      periodic=(False, False), horizon=t2, scheme=scheme, time_integrator=time_integrator)
-        res = solve_scenario(sc, hitting_time=True, warn=False)
-        cell = res.grid.cell_volume
-        # nodes reached by t1 are those with hitting time <= t1
-        a1 = float(np.count_nonzero(res.hit_time <= t1)) * cell
-        a2 = float(np.count_nonzero(res.value <= 0)) * cell
-        growth = a2 / a1 - 1.0
-        touches = bool(res.metadata["boundary_touch"])
-        verdict = "unbounded" if (touches or growth > growth_tol) else "bounded"
-        poly = isaacs_capture_region(v1, g * v1, R, l)
-        row = dict(g=float(g), l_over_R=float(l_over_R), R=R, margin=margin,
-                   criterion="whole plane" if margin > 0 else "limited",
-                   area_t1=a1, area_t2=a2, growth=growth, touches=touches, verdict=verdict,
-                   agrees=(verdict == "unbounded") == (margin > 0),
-                   barrier_area=None if poly is None else polygon_area(poly),
-                   barrier_reach=None if poly is None else float(poly[:, 1].max()),
-                   reach=reach_along(res.grid, res.value, (0.0, 1.0)))
-        rows.append(row)
-        if progress is not None:
-            progress(row)
-    return rows
+    return sweep(*args, **kwargs)
 
 
 def format_hc_sweep(rows) -> str:
-    """The rows of :func:`hc_sweep` as a plain-text table."""
-    head = (f"{'g':>5} {'l/R':>7} {'margin':>8} {'(6.2) says':>11} {'A(t1)':>8} {'A(t2)':>8} "
-            f"{'growth':>7} {'edge':>5} {'computed':>9} {'agree':>5} {'barrier A':>9} {'reach':>6} {'b.reach':>7}")
-    lines = [head, "-" * len(head)]
-    for r in rows:
-        ba = "-" if r["barrier_area"] is None else f"{r['barrier_area']:.4f}"
-        br = "-" if r["barrier_reach"] is None else f"{r['barrier_reach']:.3f}"
-        lines.append(f"{r['g']:5.2f} {r['l_over_R']:7.4f} {r['margin']:+8.4f} {r['criterion']:>11} "
-                     f"{r['area_t1']:8.4f} {r['area_t2']:8.4f} {100 * r['growth']:6.1f}% "
-                     f"{'yes' if r['touches'] else 'no':>5} {r['verdict']:>9} {'yes' if r['agrees'] else 'NO':>5} "
-                     f"{ba:>9} {r['reach']:6.3f} {br:>7}".replace("   nan", "     -"))
-    return "\n".join(lines)
+    """:func:`games.hc_sweep.format_hc_sweep` (kept here for existing imports)."""
+    from .hc_sweep import format_hc_sweep as fmt
 
-
-def solve_preset(name: str, **overrides):
-    """Solve preset ``name`` with overrides.
-
-    Keyword arguments named in :data:`SOLVE_OPTIONS` go to :func:`solve_scenario`; the others
-    override scenario fields or game parameters (see :meth:`Scenario.replace`), e.g.
-    ``solve_preset("air3d", shape=(75, 58, 73), w1_max=1.5)``.
-    """
-    solve_kw = {k: overrides.pop(k) for k in list(overrides) if k in SOLVE_OPTIONS}
-    scenario = get_preset(name)
-    if overrides:
-        scenario = scenario.replace(**overrides)
-    return solve_scenario(scenario, **solve_kw)
+    return fmt(rows)

@@ -1,9 +1,9 @@
 """Two-player pursuit-evasion simulation in the world frame.
 
 Both players live in the world plane with poses ``(x, y, heading)`` (m, m, rad; heading
-measured counter-clockwise from ``+x``).  A game (:class:`~games.two_cars.TwoCars`,
-:class:`~games.homicidal_chauffeur.HomicidalChauffeur`) converts world poses to its game
-coordinates (``game.to_game``) and back (``game.from_game``) in either frame convention.
+measured counter-clockwise from ``+x``).  A game (:class:`games.base.Game`) converts world poses to its game coordinates
+(``game.to_game``) and back (``game.from_game``) and provides its players
+(``game.players()``).
 
 Player protocol
 ---------------
@@ -41,7 +41,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hjreach.errors import InputError, InputTypeError
+
 from . import _checks
+from .base import check_role
 
 __all__ = [
     "KinematicCar",
@@ -56,8 +59,6 @@ __all__ = [
     "simulate_from_state",
     "players_for",
 ]
-
-ROLES = ("pursuer", "evader")
 
 
 # --------------------------------------------------------------------------- players
@@ -144,17 +145,9 @@ class HolonomicPlayer:
 
 
 def players_for(game):
-    """Kinematic players matching a game's parameters: ``(pursuer, evader)``.
-
-    The pursuer is a :class:`KinematicCar`; the evader is a :class:`KinematicCar` in the two
-    cars game and a :class:`HolonomicPlayer` in the Homicidal Chauffeur.
-    """
-    pursuer = KinematicCar(game.v1, game.pursuer_turn_rate)
-    if hasattr(game, "evader_turn_rate"):
-        evader = KinematicCar(game.v2, game.evader_turn_rate)
-    else:
-        evader = HolonomicPlayer(game.v2)
-    return pursuer, evader
+    """The game's world-frame players ``(pursuer, evader)``: :meth:`games.base.Game.players`
+    (a :class:`KinematicCar` for a finite turn bound, a :class:`HolonomicPlayer` otherwise)."""
+    return game.players()
 
 
 # --------------------------------------------------------------------------- strategies
@@ -202,7 +195,7 @@ class PurePursuit(_Steering):
 
 
 class MoveAway(_Steering):
-    """The player heads directly away from the opponent (the seed's evader of Fig. 6.4).
+    """The player heads directly away from the opponent (the dissertation's evader of Fig. 6.4).
 
     Parameters
     ----------
@@ -331,23 +324,23 @@ class OptimalStrategy:
                  lookahead: float = None, times=None, horizon: float = None):
         self.role = _role(role)
         if method not in ("gradient", "lookahead"):
-            raise ValueError(f"method must be 'gradient' or 'lookahead', got {method!r}")
+            raise InputError(f"method must be 'gradient' or 'lookahead', got {method!r}")
         values = np.asarray(values, dtype=np.float64)
         if values.shape == grid.shape:
             values = values[None]
             self.times = None
         elif values.shape[1:] == grid.shape:
             if times is None:
-                raise ValueError("times is required with values over time (one per slice)")
+                raise InputError("times is required with values over time (one per slice)")
             self.times = np.asarray(times, dtype=np.float64).ravel()
             if self.times.shape != (values.shape[0],) or np.any(np.diff(self.times) <= 0):
-                raise ValueError(f"times must be {values.shape[0]} increasing times-to-go, got {times!r}")
+                raise InputError(f"times must be {values.shape[0]} increasing times-to-go, got {times!r}")
         else:
-            raise ValueError(f"values must have the grid's shape {grid.shape} (or one more leading "
+            raise InputError(f"values must have the grid's shape {grid.shape} (or one more leading "
                              f"time axis), got {values.shape}")
         finite = np.isfinite(values)
         if not finite.any():
-            raise ValueError("values has no finite entry")
+            raise InputError("values has no finite entry")
         if not finite.all():
             values = np.where(finite, values, values[finite].max())
         self.horizon = None
@@ -357,7 +350,7 @@ class OptimalStrategy:
         self._gradients = {}
         if lookahead is None:
             dx = min(d for d, per in zip(grid.spacing, grid.periodic) if not per)
-            lookahead = 2.0 * dx / max(game.v1, game.v2)
+            lookahead = 2.0 * dx / max(game.pursuer_speed, game.evader_speed)
         self.lookahead = _checks.number("lookahead", lookahead, positive=True)
         self.fallback = fallback if fallback is not None else (
             PurePursuit() if self.role == "pursuer" else MoveAway("evader"))
@@ -423,9 +416,7 @@ class OptimalStrategy:
 
 
 def _role(role):
-    if role not in ROLES:
-        raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
-    return role
+    return check_role(role)
 
 
 # --------------------------------------------------------------------------- simulation
@@ -515,7 +506,7 @@ def simulate_game(pursuer, evader, pursuer_strategy, evader_strategy, pursuer_po
     e_pose = _checks.pose("evader_pose", evader_pose)
     for strat, name in ((pursuer_strategy, "pursuer_strategy"), (evader_strategy, "evader_strategy")):
         if not callable(strat):
-            raise TypeError(f"{name} must be callable, got {strat!r}")
+            raise InputTypeError(f"{name} must be callable, got {strat!r}")
         if hasattr(strat, "reset"):
             strat.reset()
     pursuer.reset(p_pose)
@@ -564,7 +555,7 @@ def simulate_from_state(game, state, pursuer_strategy, evader_strategy, duration
 
     Parameters
     ----------
-    game : TwoCars or HomicidalChauffeur
+    game : games.base.Game
     state : array_like
         Initial game state (the game's coordinates and frame).
     pursuer_strategy, evader_strategy : callable

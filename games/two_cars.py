@@ -1,4 +1,4 @@
-"""The game of two cars (seed, section 6.1.2, equations (6.3)-(6.4)), in either player's frame.
+"""The game of two cars (the dissertation, section 6.1.2, equations (6.3)-(6.4)), in either player's frame.
 
 Two Dubins cars: the pursuer (player 1) with speed ``v1`` (m/s) and turn rate
 ``|w1| <= w1_max = v1 / R1`` (rad/s), the evader (player 2) with ``v2`` and
@@ -8,7 +8,7 @@ used.
 
 Frames
 ------
-``frame="pursuer"`` (the seed's convention, Fig. 6.3): the state ``(x, y, psi)`` is the
+``frame="pursuer"`` (the dissertation's convention, Fig. 6.3): the state ``(x, y, psi)`` is the
 evader's position in the pursuer's body frame (pursuer at the origin heading ``+x``,
 ``+y`` to its left) and ``psi = theta_E - theta_P`` (rad)::
 
@@ -19,7 +19,7 @@ in the evader's body frame and ``psi = theta_P - theta_E``::
 
     xdot = -v2 + v1 cos psi + w2 y,   ydot = v1 sin psi - w2 x,   psidot = w1 - w2
 
-The seed's printed (6.3) has ``v1 sin psi`` in ``ydot``; the evader's speed ``v2`` is right
+The dissertation's printed (6.3) has ``v1 sin psi`` in ``ydot``; the evader's speed ``v2`` is right
 (the erratum noted in the project's design notes).
 
 Hamiltonian
@@ -35,8 +35,8 @@ both frames; its parameter vector is ``params = [v_a, v_b, c_a, c_b, l]``.  Opti
 fractions: the owner's ``sign(c_a) sign(sigma)``, the other's ``sign(c_b) sign(p_psi)``.
 The target is the capture cylinder ``sqrt(x^2 + y^2) - l`` (all ``psi``).
 
-Notes on the seed
------------------
+Notes on the dissertation
+-------------------------
 * (6.4) writes ``H = max_w1 min_w2 p . f`` with ``w1`` the pursuer's, i.e. the pursuer
   maximising, next to the tube ``D_t V + min[0, H] = 0`` whose set is ``V <= 0``.  With the
   target negative inside, the capturing player must minimise (as in Mitchell, Bayen and
@@ -53,10 +53,10 @@ import math
 import numpy as np
 from numba import njit
 
-from hjreach import Dynamics
-from hjreach import targets as _targets
+from hjreach.errors import InputError
 
 from . import _checks
+from .base import Game, NamedStart, Parameter, check_role
 
 __all__ = ["TwoCars", "hamiltonian", "partial_bounds", "swap_frame", "frame_agreement", "FRAMES"]
 
@@ -105,7 +105,7 @@ def swap_frame(states) -> np.ndarray:
     """
     s = np.asarray(states, dtype=np.float64)
     if s.shape[-1:] != (3,):
-        raise ValueError(f"states must have 3 entries (x, y, psi) on the last axis, got shape {s.shape}")
+        raise InputError(f"states must have 3 entries (x, y, psi) on the last axis, got shape {s.shape}")
     x, y, psi = s[..., 0], s[..., 1], s[..., 2]
     c, sn = np.cos(psi), np.sin(psi)
     return np.stack([-x * c - y * sn, x * sn - y * c, np.mod(-psi, 2.0 * np.pi)], axis=-1)
@@ -136,17 +136,17 @@ def frame_agreement(result, other, margin=0.0) -> dict:
 # --------------------------------------------------------------------------- game
 
 
-def _turn_bound(speed_name, v, w_name, w, r_name, r):
+def _turn_bound(cls, w_name, w, r_name, r, v):
     if w is not None and r is not None:
-        raise ValueError(f"give either {w_name} or {r_name}, not both (got {w_name}={w!r}, {r_name}={r!r})")
+        raise InputError(f"give either {w_name} or {r_name}, not both (got {w_name}={w!r}, {r_name}={r!r})")
     if w is None and r is None:
-        raise ValueError(f"one of {w_name} (rad/s) or {r_name} (m) is required")
+        raise InputError(f"one of {w_name} (rad/s) or {r_name} (m) is required")
     if w is not None:
-        return _checks.number(w_name, w, nonnegative=True)
-    return v / _checks.number(r_name, r, positive=True)
+        return cls.check(w_name, w)
+    return v / cls.check(r_name, r)
 
 
-class TwoCars(Dynamics):
+class TwoCars(Game):
     """The game of two cars in the pursuer's or the evader's frame.
 
     Parameters
@@ -164,8 +164,28 @@ class TwoCars(Dynamics):
     """
 
     name = "two-cars"
+    title = "two cars"
     state_names = ("x", "y", "psi")
-    parameter_names = ("v1", "v2", "w1_max", "w2_max", "R1", "R2", "l", "frame")
+    state_units = ("m", "m", "rad")
+    PARAMETERS = (
+        Parameter("v1", "pursuer speed", "m/s", 2.0, minimum=0.0, player="pursuer"),
+        Parameter("v2", "evader speed", "m/s", 2.0, minimum=0.0, player="evader"),
+        Parameter("w1_max", "pursuer turn-rate bound", "rad/s", minimum=0.0, inclusive=True,
+                  alternative="R1", player="pursuer"),
+        Parameter("w2_max", "evader turn-rate bound", "rad/s", minimum=0.0, inclusive=True,
+                  alternative="R2", player="evader"),
+        Parameter("R1", "pursuer turning radius", "m", 1.3, minimum=0.0, alternative="w1_max", player="pursuer"),
+        Parameter("R2", "evader turning radius", "m", 2.0, minimum=0.0, alternative="w2_max", player="evader"),
+        Parameter("l", "capture radius", "m", 0.48, minimum=0.0),
+        Parameter("frame", "whose body frame the state uses", default="pursuer", choices=FRAMES),
+    )
+    default_preset = "two-cars-fig6.16"
+    named_starts = (
+        NamedStart("e0=[3,0,pi] (dissertation Figs. 6.24-6.26)", (0.0, 0.0, 0.0), (3.0, 0.0, math.pi),
+                   dict(v1=2.0, v2=2.0, R1=1.3, R2=2.0, l=0.48), "capture"),
+        NamedStart("e0=[5,0,pi] (dissertation Figs. 6.27-6.29)", (0.0, 0.0, 0.0), (5.0, 0.0, math.pi),
+                   dict(v1=2.0, v2=2.0, R1=1.3, R2=2.0, l=0.48), "escape (against pure pursuit)"),
+    )
     bounds_depend_on_p = False
     control_bounds = ("pursuer: turn fraction u1 in [-1, 1], w1 = w1_max u1; "
                       "evader: u2 in [-1, 1], w2 = w2_max u2 (+ counter-clockwise)")
@@ -174,14 +194,12 @@ class TwoCars(Dynamics):
 
     def __init__(self, v1: float, v2: float, l: float, *, w1_max: float = None, w2_max: float = None,
                  R1: float = None, R2: float = None, frame: str = "pursuer"):
-        self.v1 = _checks.number("v1", v1, positive=True)
-        self.v2 = _checks.number("v2", v2, positive=True)
-        self.l = _checks.number("l", l, positive=True)
-        self.w1_max = _turn_bound("v1", self.v1, "w1_max", w1_max, "R1", R1)
-        self.w2_max = _turn_bound("v2", self.v2, "w2_max", w2_max, "R2", R2)
-        if frame not in FRAMES:
-            raise ValueError(f"frame must be one of {', '.join(FRAMES)}, got {frame!r}")
-        self.frame = frame
+        self.v1 = self.check("v1", v1)
+        self.v2 = self.check("v2", v2)
+        self.l = self.check("l", l)
+        self.w1_max = _turn_bound(type(self), "w1_max", w1_max, "R1", R1, self.v1)
+        self.w2_max = _turn_bound(type(self), "w2_max", w2_max, "R2", R2, self.v2)
+        self.frame = self.check("frame", frame)
         if frame == "pursuer":
             row = [self.v1, self.v2, -self.w1_max, self.w2_max, self.l]
         else:
@@ -209,6 +227,14 @@ class TwoCars(Dynamics):
         return self.v2 / self.w2_max if self.w2_max > 0 else math.inf
 
     @property
+    def pursuer_speed(self) -> float:
+        return self.v1
+
+    @property
+    def evader_speed(self) -> float:
+        return self.v2
+
+    @property
     def pursuer_turn_rate(self) -> float:
         return self.w1_max
 
@@ -220,11 +246,16 @@ class TwoCars(Dynamics):
     def capture_radius(self) -> float:
         return self.l
 
-    def target(self, grid) -> np.ndarray:
-        """Capture cylinder ``sqrt(x^2 + y^2) - l`` on ``grid`` (negative inside)."""
-        return _targets.ball(grid, (0.0, 0.0), self.l, axes=(0, 1))
+    @classmethod
+    def pursuer_overrides(cls, speed, turn_rate) -> dict:
+        """``v1`` and ``w1_max`` of a pursuer with this speed and turn-rate bound."""
+        return {"v1": speed, "w1_max": turn_rate}
 
-    def in_frame(self, frame: str) -> "TwoCars":
+    def plot_markers(self) -> dict:
+        """The capture circle and the frame's owner at the origin heading ``+x``."""
+        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, 0.0), pursuer_label=self.frame)
+
+    def in_frame(self, frame: str) -> TwoCars:
         """The same game in ``frame``."""
         return TwoCars(self.v1, self.v2, self.l, w1_max=self.w1_max, w2_max=self.w2_max, frame=frame)
 
@@ -258,8 +289,7 @@ class TwoCars(Dynamics):
     def control_samples(self, role: str) -> np.ndarray:
         """Sampled admissible turn fractions, shape (3, 1): {-1, 0, 1} for either player
         (the optimum is bang-bang or straight)."""
-        if role not in ("pursuer", "evader"):
-            raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
+        check_role(role)
         return np.array([[-1.0], [0.0], [1.0]])
 
     # ------------------------------------------------------------------ world frame
@@ -288,6 +318,5 @@ class TwoCars(Dynamics):
 
     def command_from_control(self, role: str, u, pursuer_pose, evader_pose):
         """World command for a player: its turn fraction in [-1, 1] (+1 = CCW)."""
-        if role not in ("pursuer", "evader"):
-            raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
+        check_role(role)
         return float(np.asarray(u).ravel()[0])

@@ -1,0 +1,405 @@
+"""The game contract: everything the layers above the solver ask of a game, and the registry.
+
+:class:`hjreach.Dynamics` is what the *solver* needs (a Hamiltonian and its dissipation
+bounds, see :mod:`hjreach.dynamics`).  The command line, the scenario files, validation by
+simulation, plotting and the tests need more: names and units, parameters they can offer as
+options, where capture happens, how game states map to the players' world poses, who plays.
+:class:`Game` is that contract.  A game is **one file**: a subclass of :class:`Game` with a
+``name`` registers itself on import, and from then on ``hjreach solve``, ``plot``, ``mesh``,
+``validate``, the scenario loader and the contract tests know it.  No layer above a game
+names a game.
+
+What a game defines
+-------------------
+Class data:
+
+``name`` (str)
+    Registry key, written into result metadata (e.g. ``"holonomic-pair"``).  Giving it registers the
+    class (:func:`register`); a base class without a name is not registered.
+``title`` (str)
+    Words for figure titles and summaries (``"holonomic pair"``).
+``state_names``, ``state_units`` (tuples of str)
+    One name and one unit per state axis, in the solver's axis order (``("x", "y", "psi")``,
+    ``("m", "m", "rad")``).  ``tests/test_game_holonomic_pair.py`` is a whole game in one
+    file, a template for new ones.
+``PARAMETERS`` (tuple of :class:`Parameter`)
+    Every constructor keyword with its meaning, unit, bounds and default.  The command line
+    generates one ``--name`` option per parameter (``w1_max`` -> ``--w1-max``), the scenario
+    loader allows exactly these keys in ``[parameters]``, and :meth:`Game.create` fills
+    defaults.  Two parameters that give one quantity two ways (a turn bound as a rate or a
+    radius) name each other as ``alternative``: at most one of the pair is given.  A
+    parameter of one player says so (``player="pursuer"``): those are the ones a substituted
+    pursuer replaces.  Every parameter name (alternatives included) must be readable as an
+    attribute of a game object (``game.R1``).
+``default_preset`` (str)
+    The preset a bare game name stands for (``hjreach solve GAME``).
+``named_starts`` (tuple of :class:`NamedStart`)
+    Starting states named in the dissertation, with the dissertation's parameters and
+    reported outcome; validation runs them.
+``presets`` (tuple of dict, optional)
+    Presets that come with the game: keyword arguments of :class:`games.scenario.Scenario`
+    (without ``game``), plus an optional ``friction`` (of the slipping robot behind the
+    preset's pursuer).  Registered with the game.
+
+Kernel functions (from :class:`hjreach.Dynamics`): ``hamiltonian``, ``partial_bounds``,
+``bounds_depend_on_p``, and ``self.params`` set by ``super().__init__(row)``.
+
+Methods and properties (abstract unless a default is given):
+
+``parameters() -> dict``
+    The values that rebuild the game with :meth:`create` (stored in result metadata).
+``capture_radius`` (m), ``capture_distance(states)``
+    Capture happens at ``capture_distance <= 0``.  Default: ``hypot(x, y) - capture_radius``
+    on the first two state axes (the relative position).
+``target(grid)``
+    The target as a signed distance on a grid.  Default: the capture disc/cylinder on the
+    first two axes.
+``pursuer_speed``, ``pursuer_turn_rate``, ``evader_speed``, ``evader_turn_rate``
+    The players' speeds (m/s) and turn-rate bounds (rad/s; ``inf`` for a player that picks
+    its direction freely).
+``players() -> (pursuer, evader)``
+    World-frame players for simulation (:mod:`games.simulate`).  Default: a
+    :class:`~games.simulate.KinematicCar` for a finite turn bound, a
+    :class:`~games.simulate.HolonomicPlayer` for an infinite one.
+``pursuer_overrides(speed, turn_rate) -> dict`` (class method)
+    The parameters that make the pursuer a kinematic car of this speed (m/s) and turn-rate
+    bound (rad/s).  This is how a pursuer is substituted, e.g. by the kinematic car
+    equivalent to the slipping robot (:func:`wmr.equivalent.equivalent_pursuer`, used by
+    :func:`games.pursuers.with_slipping_pursuer`).
+``to_game(pursuer_pose, evader_pose)``, ``from_game(state, reference_pose)``
+    World poses ``(x, y, heading)`` (m, m, rad; heading counter-clockwise from ``+x``) to
+    game states (broadcasting over leading axes) and back (one state to the two poses, the
+    frame's owner at ``reference_pose``).
+``optimal_controls(x, p)``, ``dynamics(x, u_pursuer, u_evader)``, ``control_samples(role)``
+    Closed-form optimal controls at a costate, the state derivative (broadcasting, controls
+    on the last axis) and a finite sample of each player's admissible controls (rows).
+    Together with the Hamiltonian they must satisfy
+    ``H(x, p) = p . f(x, u*_pursuer, u*_evader)``; the contract tests check it.
+``command_from_control(role, u, pursuer_pose, evader_pose)``
+    The world command of a player for its game control ``u``: a turn fraction in
+    ``[-1, 1]`` for a car, a world heading (rad) for a holonomic player.
+``plot_markers() -> dict``
+    Keyword arguments of :func:`hjreach.plotting.plot_result`: ``capture_radius``,
+    ``pursuer`` (the pose of the frame's owner in game coordinates) and ``pursuer_label``.
+    Default: capture radius, owner at the origin heading ``+x``, labelled "pursuer".
+
+The registry
+------------
+:data:`GAMES` maps names to classes.  :func:`get_game` and :func:`make_game` look games up
+and refuse unknown names and parameters with an :class:`hjreach.InputError`.  Games outside
+this package are found by importing their module first, or listed for the command line in
+the environment variable ``HJREACH_GAMES`` (module names, comma separated) or as entry
+points of the group ``hjreach.games`` (:func:`load_plugins`).
+"""
+from __future__ import annotations
+
+import importlib
+import math
+import os
+from dataclasses import dataclass, field
+from collections.abc import Mapping
+
+import numpy as np
+
+from hjreach import Dynamics
+from hjreach import targets as _targets
+from hjreach.errors import InputError, InputTypeError, number
+
+__all__ = ["Parameter", "NamedStart", "Game", "GAMES", "ROLES", "register", "get_game", "make_game",
+           "load_plugins", "check_role"]
+
+ROLES = ("pursuer", "evader")
+
+#: Registry: game name -> :class:`Game` subclass (filled as game modules are imported).
+GAMES: dict = {}
+
+
+def check_role(role: str) -> str:
+    """``role`` if it is "pursuer" or "evader", else :class:`InputError`."""
+    if role not in ROLES:
+        raise InputError(f"role must be 'pursuer' or 'evader', got {role!r}")
+    return role
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One game parameter: name, meaning, unit, bounds, default.
+
+    Attributes
+    ----------
+    name : str
+        Constructor keyword and command-line option (``_`` becomes ``-``).
+    meaning : str
+        A few words for help texts (``"pursuer speed"``).
+    unit : str
+        ``"m/s"``, ``"m"``, ``"rad/s"``; empty for a choice.
+    default : float or str or None
+        Used by :meth:`Game.create` when neither this parameter nor its alternative is given.
+    minimum : float or None
+        Lower bound; ``inclusive`` says whether it is allowed (``>= minimum``) or not (``> minimum``).
+    inclusive : bool
+    choices : tuple of str or None
+        For a parameter that names one of a few options (no unit, no bounds).
+    alternative : str or None
+        The parameter that gives the same quantity another way (at most one of the two).
+    player : {"pursuer", "evader", None}
+        The player the parameter describes.
+    """
+
+    name: str
+    meaning: str
+    unit: str = ""
+    default: object = None
+    minimum: float = None
+    inclusive: bool = False
+    choices: tuple = None
+    alternative: str = None
+    player: str = None
+
+    @property
+    def allowed(self) -> str:
+        """What values are allowed, in words (``"> 0"``, ``"one of pursuer, evader"``)."""
+        if self.choices is not None:
+            return "one of " + ", ".join(self.choices)
+        if self.minimum is None:
+            return "a finite number"
+        return f"{'>=' if self.inclusive else '>'} {self.minimum:g}"
+
+    @property
+    def help(self) -> str:
+        """``meaning (unit)``, for option help."""
+        return f"{self.meaning} ({self.unit})" if self.unit else self.meaning
+
+    def check(self, value):
+        """``value`` validated: a float within bounds, or one of the choices; else
+        :class:`InputError` naming the parameter, the value and what is allowed."""
+        if self.choices is not None:
+            if not isinstance(value, str) or value not in self.choices:
+                raise InputError(f"{self.name} must be {self.allowed}, got {value!r}")
+            return value
+        out = number(self.name, value)
+        if self.minimum is not None and not (out >= self.minimum if self.inclusive else out > self.minimum):
+            raise InputError(f"{self.name} must be {self.allowed} ({self.help}), got {value!r}")
+        return out
+
+
+@dataclass(frozen=True)
+class NamedStart:
+    """A starting state named in the dissertation.
+
+    Attributes
+    ----------
+    name : str
+        Label with the dissertation's figure numbers.
+    pursuer, evader : tuple of 3 floats
+        World poses ``(x, y, heading)`` (m, m, rad).
+    parameters : dict
+        The game parameters the dissertation used there (names of :attr:`Game.PARAMETERS`).
+    outcome : str
+        What the dissertation reports.
+    """
+
+    name: str
+    pursuer: tuple
+    evader: tuple
+    parameters: Mapping = field(default_factory=dict)
+    outcome: str = ""
+
+
+class Game(Dynamics):
+    """Base of every game (see the module docstring for the contract)."""
+
+    name: str = ""
+    title: str = ""
+    state_names: tuple = ()
+    state_units: tuple = ()
+    PARAMETERS: tuple = ()
+    parameter_names: tuple = ()
+    default_preset: str = None
+    named_starts: tuple = ()
+    presets: tuple = ()
+
+    def __init_subclass__(cls, register_game: bool = True, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.parameter_names = tuple(p.name for p in cls.PARAMETERS)
+        if register_game and cls.__dict__.get("name"):
+            register(cls)
+
+    # ------------------------------------------------------------------ parameters
+    @classmethod
+    def parameter(cls, name: str) -> Parameter:
+        """The :class:`Parameter` called ``name``."""
+        for p in cls.PARAMETERS:
+            if p.name == name:
+                return p
+        raise InputError(f"unknown parameter {name!r} for game {cls.name}; allowed: {', '.join(cls.parameter_names)}")
+
+    @classmethod
+    def check(cls, name: str, value):
+        """``value`` of parameter ``name`` validated (see :meth:`Parameter.check`)."""
+        return cls.parameter(name).check(value)
+
+    @classmethod
+    def check_parameters(cls, parameters: Mapping) -> dict:
+        """Refuse unknown names and both members of an alternative pair; returns a dict."""
+        if not isinstance(parameters, Mapping):
+            raise InputTypeError(f"parameters of game {cls.name} must be a mapping, got {parameters!r}")
+        unknown = sorted(set(parameters) - set(cls.parameter_names))
+        if unknown:
+            raise InputError(f"unknown parameter(s) {', '.join(unknown)} for game {cls.name}; "
+                             f"allowed: {', '.join(cls.parameter_names)}")
+        for p in cls.PARAMETERS:
+            if p.alternative and p.name < p.alternative and {p.name, p.alternative} <= set(parameters):
+                raise InputError(f"give either {p.name} or {p.alternative}, not both (got {p.name}="
+                                 f"{parameters[p.name]!r}, {p.alternative}={parameters[p.alternative]!r})")
+        return dict(parameters)
+
+    @classmethod
+    def with_defaults(cls, parameters: Mapping = None) -> dict:
+        """``parameters`` completed with the defaults of the parameters not given (an
+        alternative pair counts as given when either member is)."""
+        out = cls.check_parameters(parameters or {})
+        for p in cls.PARAMETERS:
+            if p.name in out or (p.alternative and p.alternative in out) or p.default is None:
+                continue
+            out[p.name] = p.default
+        return out
+
+    @classmethod
+    def create(cls, **parameters) -> Game:
+        """The game from keyword parameters, defaults filling the rest."""
+        return cls(**cls.with_defaults(parameters))
+
+    @classmethod
+    def pursuer_parameters(cls) -> tuple:
+        """Names of the parameters that describe the pursuer."""
+        return tuple(p.name for p in cls.PARAMETERS if p.player == "pursuer")
+
+    def parameters(self) -> dict:
+        """The values that rebuild this game with :meth:`create` (for metadata)."""
+        raise NotImplementedError(f"{type(self).__name__} does not define parameters()")
+
+    # ------------------------------------------------------------------ capture and target
+    @property
+    def capture_radius(self) -> float:
+        """Capture distance (m)."""
+        raise NotImplementedError(f"{type(self).__name__} does not define capture_radius")
+
+    def capture_distance(self, states) -> np.ndarray:
+        """Signed distance to capture (m), ``<= 0`` captured; default ``hypot(x, y) - l`` on
+        the first two state axes."""
+        s = np.asarray(states, dtype=np.float64)
+        return np.hypot(s[..., 0], s[..., 1]) - self.capture_radius
+
+    def target(self, grid) -> np.ndarray:
+        """Capture set on ``grid`` as a signed distance (negative inside); default the disc
+        (or cylinder) of radius :attr:`capture_radius` on the first two axes."""
+        return _targets.ball(grid, (0.0, 0.0), self.capture_radius, axes=(0, 1))
+
+    # ------------------------------------------------------------------ players
+    @property
+    def pursuer_speed(self) -> float:
+        raise NotImplementedError(f"{type(self).__name__} does not define pursuer_speed")
+
+    @property
+    def pursuer_turn_rate(self) -> float:
+        raise NotImplementedError(f"{type(self).__name__} does not define pursuer_turn_rate")
+
+    @property
+    def evader_speed(self) -> float:
+        raise NotImplementedError(f"{type(self).__name__} does not define evader_speed")
+
+    @property
+    def evader_turn_rate(self) -> float:
+        """Evader's turn-rate bound (rad/s); ``inf`` for a player free to pick its direction."""
+        raise NotImplementedError(f"{type(self).__name__} does not define evader_turn_rate")
+
+    def players(self):
+        """World-frame players for simulation: ``(pursuer, evader)``."""
+        from .simulate import HolonomicPlayer, KinematicCar
+
+        def make(speed, rate):
+            return HolonomicPlayer(speed) if math.isinf(rate) else KinematicCar(speed, rate)
+
+        return make(self.pursuer_speed, self.pursuer_turn_rate), make(self.evader_speed, self.evader_turn_rate)
+
+    @classmethod
+    def pursuer_overrides(cls, speed: float, turn_rate: float) -> dict:
+        """Parameters that make the pursuer a kinematic car of ``speed`` (m/s) and turn-rate
+        bound ``turn_rate`` (rad/s)."""
+        raise NotImplementedError(f"{cls.__name__} does not define pursuer_overrides")
+
+    # ------------------------------------------------------------------ frames and commands
+    def to_game(self, pursuer_pose, evader_pose) -> np.ndarray:
+        raise NotImplementedError(f"{type(self).__name__} does not define to_game")
+
+    def from_game(self, state, reference_pose=(0.0, 0.0, 0.0)):
+        raise NotImplementedError(f"{type(self).__name__} does not define from_game")
+
+    def control_samples(self, role: str) -> np.ndarray:
+        raise NotImplementedError(f"{type(self).__name__} does not define control_samples")
+
+    def command_from_control(self, role: str, u, pursuer_pose, evader_pose):
+        raise NotImplementedError(f"{type(self).__name__} does not define command_from_control")
+
+    # ------------------------------------------------------------------ figures
+    def plot_markers(self) -> dict:
+        """Markers for :func:`hjreach.plotting.plot_result`."""
+        return dict(capture_radius=self.capture_radius, pursuer=(0.0, 0.0, 0.0), pursuer_label="pursuer")
+
+
+# --------------------------------------------------------------------------- registry
+
+
+def register(cls):
+    """Add a :class:`Game` subclass to :data:`GAMES` (and its presets); returns ``cls``.
+
+    Called for every subclass that sets ``name``.  A name already taken by a different class
+    (another module or qualified name) is refused; the same class imported again replaces
+    its entry.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, Game)):
+        raise InputTypeError(f"only Game subclasses can be registered, got {cls!r}")
+    if not cls.name or not isinstance(cls.name, str):
+        raise InputError(f"game class {cls.__name__} needs a name to be registered")
+    old = GAMES.get(cls.name)
+    if old is not None and (old.__module__, old.__qualname__) != (cls.__module__, cls.__qualname__):
+        raise InputError(f"game name {cls.name!r} is taken by {old.__module__}.{old.__qualname__}")
+    if len(cls.state_units) != len(cls.state_names):
+        raise InputError(f"game {cls.name}: state_units needs one unit per state ({', '.join(cls.state_names)})")
+    GAMES[cls.name] = cls
+    if cls.__dict__.get("presets"):
+        from .scenario import register_game_presets
+
+        register_game_presets(cls)
+    return cls
+
+
+def load_plugins() -> list:
+    """Import game modules named in ``HJREACH_GAMES`` and the ``hjreach.games`` entry points.
+
+    Returns the modules imported.  A module that fails to import raises (with its traceback):
+    a game that cannot load is a bug, not a usage error.
+    """
+    names = [m.strip() for m in os.environ.get("HJREACH_GAMES", "").split(",") if m.strip()]
+    try:
+        from importlib.metadata import entry_points
+
+        names += [ep.value.split(":")[0] for ep in entry_points(group="hjreach.games")]
+    except Exception:  # noqa: BLE001 - no metadata backend: only the environment variable
+        pass
+    return [importlib.import_module(n) for n in dict.fromkeys(names)]
+
+
+def get_game(name: str):
+    """The registered game class called ``name``."""
+    import games  # noqa: F401 - registers the built-in games
+
+    if name not in GAMES:
+        raise InputError(f"game must be one of {', '.join(GAMES)}, got {name!r}")
+    return GAMES[name]
+
+
+def make_game(name: str, parameters: Mapping) -> Game:
+    """Construct game ``name`` from keyword ``parameters`` (defaults fill the rest)."""
+    return get_game(name).create(**get_game(name).check_parameters(parameters))

@@ -1,0 +1,107 @@
+"""Who chases: substituting the pursuer of a game, and the pursuer models of validation.
+
+A game says how its pursuer is replaced by a kinematic car of a given speed and turn-rate
+bound (:meth:`games.base.Game.pursuer_overrides`).  The slipping robot of :mod:`wmr` enters
+a game that way: :func:`slipping_pursuer_overrides` asks
+:func:`wmr.equivalent.equivalent_pursuer` for the equivalent kinematic car (radius (6.6),
+turn bound ``v / R``) and hands its speed and turn bound to the game.
+
+Validation plays one of :data:`PURSUERS` against the optimal evader (:func:`make_pursuer`):
+``kinematic`` (the game's own pursuer, :meth:`Game.players`), ``slipping-esc`` and
+``slipping-track`` (the slipping robot, :class:`wmr.pursuer.SlippingPursuer`, at the game's
+pursuer speed on friction ``mu``, steered by the sliding-mode extremum-seeking sharpest turn
+or by yaw-rate tracking).
+"""
+from __future__ import annotations
+
+from hjreach.errors import InputError, number
+
+from .base import get_game
+from .scenario import PRESET_FRICTION
+
+__all__ = ["PURSUERS", "slipping_pursuer_overrides", "with_slipping_pursuer", "result_friction",
+           "make_pursuer"]
+
+#: Pursuer models a validation can use.
+PURSUERS = ("kinematic", "slipping-esc", "slipping-track")
+
+
+def slipping_pursuer_overrides(game: str, speed_mps, friction, method: str = "formula"):
+    """Game parameters of the kinematic pursuer equivalent to the slipping robot.
+
+    Parameters
+    ----------
+    game : str
+        A registered game name.
+    speed_mps : float
+        Robot speed (m/s), ``> 0``.
+    friction : float
+        Friction coefficient mu, ``> 0``.
+    method : {"formula", "esc"}
+        Radius by (6.6) or measured in a closed-loop ESC sharpest turn.
+
+    Returns
+    -------
+    (dict, dict)
+        The overrides (:meth:`Game.pursuer_overrides` of the equivalent car's speed and turn
+        bound) and a description of the pursuer model (``kind``, ``speed_mps``,
+        ``friction``, ``radius_m``, ``max_turn_rate_radps``, ``method``) for metadata.
+    """
+    from wmr.equivalent import equivalent_pursuer
+
+    cls = get_game(game)
+    v = number("pursuer speed", speed_mps, positive=True)
+    mu = number("friction", friction, positive=True)
+    try:
+        eq = equivalent_pursuer(v, mu, method=method)
+    except ValueError as exc:            # wmr's own checks (speed, friction, method)
+        raise InputError(str(exc)) from exc
+    model = dict(kind="slipping robot (equivalent kinematic pursuer)", speed_mps=eq.speed_mps,
+                 friction=eq.friction, radius_m=eq.radius_m, max_turn_rate_radps=eq.max_turn_rate_radps,
+                 method=eq.method)
+    return cls.pursuer_overrides(eq.speed_mps, eq.max_turn_rate_radps), model
+
+
+def with_slipping_pursuer(scenario, speed_mps, friction, method: str = "formula"):
+    """``(scenario with the equivalent pursuer, pursuer model dict)``; see
+    :func:`slipping_pursuer_overrides`."""
+    overrides, model = slipping_pursuer_overrides(scenario.game, speed_mps, friction, method)
+    return scenario.replace(**overrides), model
+
+
+def result_friction(result, friction=None):
+    """Friction coefficient of the slipping pursuer behind ``result`` (or None).
+
+    ``friction`` if given; else the result's ``metadata["pursuer_model"]["friction"]`` (set
+    when the pursuer was derived from the slipping robot); else the friction registered for
+    its preset (:data:`games.scenario.PRESET_FRICTION`); else None.
+    """
+    if friction is not None:
+        return number("friction", friction, positive=True)
+    meta = result.metadata if isinstance(result.metadata, dict) else {}
+    model = meta.get("pursuer_model")
+    if isinstance(model, dict) and model.get("friction") is not None:
+        return float(model["friction"])
+    return PRESET_FRICTION.get(meta.get("preset"))
+
+
+def make_pursuer(kind: str, game, friction=None):
+    """A pursuer player of kind ``kind`` (:data:`PURSUERS`) for ``game``.
+
+    ``friction`` is needed for the slipping robot (``slipping-esc``, ``slipping-track``);
+    its speed is the game's pursuer speed.
+    """
+    if kind not in PURSUERS:
+        raise InputError(f"pursuer must be one of {', '.join(PURSUERS)}, got {kind!r}")
+    if kind == "kinematic":
+        return game.players()[0]
+    if friction is None:
+        raise InputError(f"pursuer {kind} needs the friction coefficient of the slipping robot "
+                         "(the result does not record one; give friction, e.g. --friction 0.3)")
+    from wmr.pursuer import SlippingPursuer
+
+    try:
+        return SlippingPursuer(game.pursuer_speed, number("friction", friction, positive=True),
+                               mode=kind.split("-", 1)[1])
+    except ValueError as exc:            # wmr's own checks of speed and friction
+        raise InputError(str(exc)) from exc

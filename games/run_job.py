@@ -1,0 +1,253 @@
+"""The ``hjreach run`` job: one problem end to end, every file it writes.
+
+:func:`run_pipeline` derives the pursuer from the slipping robot, solves the tube, saves the
+result, exports the isosurface mesh, draws the figures, validates the set by closed-loop
+simulation with the kinematic and the slipping pursuers and writes ``validation.json``;
+:func:`format_run_summary` prints its summary.  The problem is
+:data:`games.presets.RUN_JOB` (the dissertation's Fig. 6.16 case) unless a scenario is given.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import hjreach
+from hjreach.errors import InputError, InputTypeError
+from hjreach.measures import DomainClippingWarning
+from hjreach.outputs import check_output_dir
+from hjreach.result import json_default as _json_default
+
+from .base import get_game
+from .presets import RUN_JOB
+from .pursuers import PURSUERS, with_slipping_pursuer
+from .scenario import get_preset, run_scenario
+
+__all__ = ["RUN_DEFAULTS", "default_run_scenario", "run_pipeline", "format_run_summary"]
+
+#: Defaults of :func:`run_pipeline`: the scenario fields of :data:`games.presets.RUN_JOB`
+#: and the job's own (validation pursuers and sampling, mesh file name, CFL number).
+#: ``--grid``, ``--domain`` and ``--horizon`` scale it up; the validation's cost does not
+#: grow with the grid.
+RUN_DEFAULTS = dict(
+    speed_mps=RUN_JOB["speed_mps"], friction=RUN_JOB["friction"], **RUN_JOB["parameters"],
+    lo=RUN_JOB["lo"], hi=RUN_JOB["hi"], shape=RUN_JOB["shape"],
+    horizon=RUN_JOB["horizon"], scheme=RUN_JOB["scheme"], time_integrator=RUN_JOB["time_integrator"], cfl=0.75,
+    pursuers=("kinematic", "slipping-esc", "slipping-track"), samples=100, margin=0.1, band=1.0,
+    seed=0, mesh="set.stl",
+)
+
+
+def default_run_scenario(*, speed_mps=None, friction=None, shape=None, lo=None, hi=None, horizon=None,
+                         scheme=None, time_integrator=None, **parameters):
+    """The scenario of :func:`run_pipeline` (:data:`games.presets.RUN_JOB`, with overrides)
+    and its pursuer model.
+
+    ``parameters``: game parameters of the run preset's game (not its pursuer's, which the
+    slipping robot at ``speed_mps`` on ``friction`` sets).
+    """
+    d = RUN_DEFAULTS
+    pick = lambda v, k: d[k] if v is None else v  # noqa: E731
+    base = get_preset(RUN_JOB["preset"])
+    cls = get_game(base.game)
+    clash = sorted(set(parameters) & set(cls.pursuer_parameters()))
+    if clash:
+        raise InputError(f"run: {', '.join(clash)} set the pursuer, which the slipping robot replaces "
+                         "(give speed_mps and friction instead)")
+    params = dict(RUN_JOB["parameters"])
+    params.update({k: v for k, v in parameters.items() if v is not None})
+    scenario = base.replace(
+        name=RUN_JOB["name"], **params,
+        shape=pick(shape, "shape"), lo=pick(lo, "lo"), hi=pick(hi, "hi"), horizon=pick(horizon, "horizon"),
+        scheme=pick(scheme, "scheme"), time_integrator=pick(time_integrator, "time_integrator"),
+        description=RUN_JOB["description"])
+    return with_slipping_pursuer(scenario, pick(speed_mps, "speed_mps"), pick(friction, "friction"))
+
+
+def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=None, pursuers=None,
+                 samples=None, margin=None, band=None, seed=None, mesh=None, progress=None,
+                 validation_progress=None, log=None, **scenario_options) -> dict:
+    """The main job: solve, save, mesh, plot and validate (the dissertation's Fig. 6.16 by default).
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Output folder (created if missing).  Receives ``result.npz``, the mesh (``mesh``,
+        default ``set.stl``), ``set.png`` (slices and isosurface), ``validation-<pursuer>.png``
+        and ``validation.json``.  Every file is written atomically.
+    scenario : Scenario, optional
+        Default :func:`default_run_scenario` with ``scenario_options`` (``speed_mps``,
+        ``friction``, ``shape``, ``lo``, ``hi``, ``horizon``, ``scheme``,
+        ``time_integrator`` and game parameters other than the pursuer's).
+    pursuer_model : dict, optional
+        With ``scenario``: the slipping robot behind its pursuer (needed by the slipping
+        validations).
+    cfl : float, optional
+    pursuers : sequence of str
+        Validation pursuers (:data:`games.pursuers.PURSUERS`).
+    samples, margin, band, seed
+        See :func:`games.validate.validate_result`.
+    progress : callable(tau, horizon, steps), optional
+        Solver progress.
+    validation_progress : callable(kind) -> callable(done, total) or None, optional
+    log : callable(str), optional
+        Called with a line at each stage.
+
+    Returns
+    -------
+    dict
+        JSON-ready summary (``pursuer``, ``scenario``, ``solve``, ``set``, ``validation``,
+        ``files``, ``timings_s``).
+    """
+    from hjreach.mesh import MESH_FORMATS, export_zero_set
+    from hjreach.plotting import plot_slices
+
+    from .validate import format_validation_table, plot_validation, validate_result
+
+    d = RUN_DEFAULTS
+    t_all = time.perf_counter()
+    say = log or (lambda line: None)
+    pursuers = tuple(d["pursuers"] if pursuers is None else pursuers)
+    bad = [p for p in pursuers if p not in PURSUERS]
+    if bad or not pursuers:
+        raise InputError(f"pursuers must be a non-empty list of {', '.join(PURSUERS)}, got {list(pursuers)!r}")
+    mesh = d["mesh"] if mesh is None else str(mesh)
+    if Path(mesh).suffix.lower() not in MESH_FORMATS or Path(mesh).name != mesh:
+        raise InputError(f"mesh must be a file name ending in {', '.join(MESH_FORMATS)}, got {mesh!r}")
+    if scenario is None:
+        scenario, pursuer_model = default_run_scenario(**scenario_options)
+    elif scenario_options:
+        raise InputTypeError(f"give either scenario or scenario options, not both (got {', '.join(scenario_options)})")
+    if scenario.grid.ndim != 3:
+        raise InputError(f"run needs a 3-D scenario (its set is exported as a surface), got "
+                         f"{scenario.grid.ndim}-D {scenario.game}")
+    settings = scenario.settings(cfl=d["cfl"] if cfl is None else cfl)
+    samples = d["samples"] if samples is None else samples
+    margin = d["margin"] if margin is None else margin
+    band = d["band"] if band is None else band
+    seed = d["seed"] if seed is None else seed
+    out = Path(check_output_dir(out_dir, "output folder"))
+    out.mkdir(parents=True, exist_ok=True)
+    files = {}
+    timings = {}
+
+    # 1. solve (two output times: the last second shows whether the tube has converged)
+    T = scenario.horizon
+    t0 = time.perf_counter()
+    check_time = T - min(1.0, 0.25 * T)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DomainClippingWarning)
+        result = run_scenario(scenario, settings=settings, pursuer_model=pursuer_model, progress=progress,
+                              times=[check_time, T], keep="all", hitting_time=True)
+    timings["solve"] = time.perf_counter() - t0
+    cell = result.grid.cell_volume
+    vol_before = float(np.count_nonzero(result.values[-2] <= 0)) * cell
+    volume = result.volume()
+    growth = (volume - vol_before) / vol_before if vol_before > 0 else math.nan
+    result.values = None
+    result.times = np.array([result.times[-1]])
+    result.metadata["volume_change_last_interval"] = dict(from_s=check_time, to_s=T, relative=growth)
+    files["result"] = str(result.save(out / "result.npz"))
+    say(f"solved in {timings['solve']:.1f} s; wrote {files['result']}")
+
+    # 2. mesh and figures
+    t0 = time.perf_counter()
+    zs = export_zero_set(result, out / mesh)
+    files["mesh"] = zs.path
+    game = scenario.dynamics
+    files["figure"] = str(plot_slices(result, out / "set.png", **game.plot_markers(),
+                                      title=f"{scenario.name}: {game.title}, tube to {T:g} s"))
+    timings["mesh_and_figures"] = time.perf_counter() - t0
+    say(f"mesh volume {zs.measure:.4g} (watertight: {zs.watertight}); wrote {files['mesh']}, {files['figure']}")
+
+    # 3. validation
+    reports = {}
+    t0 = time.perf_counter()
+    for kind in pursuers:
+        cb = validation_progress(kind) if validation_progress is not None else None
+        rep = validate_result(result, pursuer=kind, samples=samples, margin=margin, band=band, seed=seed,
+                              progress=cb)
+        reports[kind] = rep
+        files[f"validation_figure {kind}"] = str(plot_validation(rep, out / f"validation-{kind}.png"))
+        say(f"validated with the {kind} pursuer in {rep.data['wall_time_s']:.1f} s")
+    timings["validation"] = time.perf_counter() - t0
+    validation = {"result": files["result"], "pursuers": {k: r.to_dict() for k, r in reports.items()}}
+    vpath = out / "validation.json"
+    data = json.dumps(validation, indent=2, default=_json_default).encode("utf-8")
+    files["validation"] = str(hjreach.atomic_write(vpath, lambda fh: fh.write(data), suffix=".json.tmp"))
+    timings["total"] = time.perf_counter() - t_all
+
+    meta = result.metadata
+    summary = dict(
+        pursuer=pursuer_model,
+        evader=dict(speed_mps=game.evader_speed,
+                    radius_m=game.evader_speed / game.evader_turn_rate if game.evader_turn_rate > 0 else math.inf,
+                    max_turn_rate_radps=game.evader_turn_rate),
+        capture_radius_m=game.capture_radius,
+        scenario=scenario.to_dict(),
+        solve=dict(steps=meta["steps"], wall_time_s=meta["wall_time_s"], compile_time_s=meta["compile_time_s"],
+                   scheme=settings.scheme, time_integrator=settings.time_integrator, cfl=settings.cfl),
+        set=dict(volume=volume, mesh_volume=zs.measure, mesh_watertight=zs.watertight,
+                 boundary_touch=meta["boundary_touch"], volume_change_last_interval=growth,
+                 volume_change_interval_s=[check_time, T]),
+        validation={k: dict(inside={x: r.inside[x] for x in ("samples", "agree", "rate")},
+                            outside={x: r.outside[x] for x in ("samples", "agree", "rate")})
+                    for k, r in reports.items()},
+        validation_table=format_validation_table(reports),
+        named=reports[pursuers[0]].data.get("named", []),
+        named_by_pursuer={k: r.data.get("named", []) for k, r in reports.items()},
+        files=files,
+        timings_s=timings,
+    )
+    return summary
+
+
+
+def format_run_summary(summary: dict) -> str:
+    """The printed summary of :func:`run_pipeline`."""
+    p = summary["pursuer"] or {}
+    e = summary["evader"]
+    sc = summary["scenario"]
+    s = summary["solve"]
+    st = summary["set"]
+    lines = []
+    if p:
+        lines.append(f"pursuer: slipping robot at {p['speed_mps']:g} m/s on mu = {p['friction']:g} -> "
+                     f"equivalent kinematic pursuer R1 = {p['radius_m']:.3f} m, turn bound "
+                     f"{p['max_turn_rate_radps']:.3f} rad/s")
+    lines.append(f"evader: v2 = {e['speed_mps']:g} m/s, R2 = {e['radius_m']:g} m "
+                 f"(turn bound {e['max_turn_rate_radps']:.3g} rad/s); "
+                 f"capture radius l = {summary['capture_radius_m']:g} m")
+    dom = " x ".join(f"[{a:.4g}, {b:.4g}{')' if per else ']'}" for a, b, per in zip(sc["lo"], sc["hi"], sc["periodic"]))
+    lines.append(f"solve: grid {'x'.join(map(str, sc['shape']))} on {dom}, "
+                 f"{'tube' if sc['mode'] == 'brt' else 'set'} to {sc['horizon']:g} s, "
+                 f"{s['scheme']} + {s['time_integrator']}, cfl {s['cfl']:g}: {s['steps']} steps in "
+                 f"{s['wall_time_s']:.1f} s (compile {s['compile_time_s']:.1f} s)")
+    touch = (", ".join(f"{t['name']} {t['side']}" for t in st["boundary_touch"])
+             or "none (the set lies inside the domain)")
+    a, b = st["volume_change_interval_s"]
+    lines.append(f"set volume: {st['volume']:.4g} m^2 rad (node count); mesh {st['mesh_volume']:.4g}, "
+                 f"watertight: {'yes' if st['mesh_watertight'] else 'NO'}; change from {a:g} s to {b:g} s: "
+                 f"{100 * st['volume_change_last_interval']:+.2f} %")
+    lines.append(f"boundary touch: {touch}")
+    lines.append("validation (closed-loop simulation vs the optimal evader):")
+    lines.extend("  " + line for line in summary["validation_table"].splitlines())
+    for kind, named in summary["named_by_pursuer"].items():
+        for row in named:
+            v = "off the grid" if row["value"] is None else f"V = {row['value']:+.3f}"
+            o = row["optimal"]
+            res = (f"capture at {o['capture_time_s']:.2f} s" if o["captured"]
+                   else f"escape (closest {o['min_distance_m']:.2f} m)")
+            lines.append(f"  {kind:<15} {row['name']}: {v}, optimal play: {res} (dissertation: {row['seed_outcome']})")
+    lines.append("files:")
+    width = max(len(k) for k in summary["files"])
+    for key, path in summary["files"].items():
+        lines.append(f"  {key.replace('_', ' '):<{width}}  {path}")
+    t = summary["timings_s"]
+    lines.append(f"time: solve {t['solve']:.1f} s, mesh and figures {t['mesh_and_figures']:.1f} s, "
+                 f"validation {t['validation']:.1f} s, total {t['total']:.1f} s")
+    return "\n".join(lines)

@@ -1,0 +1,276 @@
+"""A reachability problem as data (:class:`Scenario`), the preset registry, and solving.
+
+A :class:`Scenario` is a whole problem: a registered game (:mod:`games.base`) and its
+parameters, the grid, the horizon, the mode and the numerical scheme.  Presets are named
+scenarios; the built-in ones are data in :mod:`games.presets`, and a game may bring its own
+(``Game.presets``).  :func:`solve_scenario` builds grid, game and target, calls
+:func:`hjreach.solve`, records the game in the result's metadata and checks whether the set
+touches a non-periodic domain edge (:func:`hjreach.measures.check_boundary`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from types import MappingProxyType
+from collections.abc import Mapping
+
+import numpy as np
+
+import hjreach
+from hjreach.errors import InputError, InputTypeError
+from hjreach.measures import DomainClippingWarning, check_boundary
+
+from .base import GAMES, get_game, make_game
+
+__all__ = [
+    "Scenario",
+    "PRESETS",
+    "PRESET_FRICTION",
+    "SOLVE_OPTIONS",
+    "DomainClippingWarning",
+    "register_preset",
+    "get_preset",
+    "list_presets",
+    "game_defaults",
+    "solve_scenario",
+    "solve_preset",
+    "run_scenario",
+]
+
+#: Keywords of :func:`solve_scenario` that :func:`solve_preset` passes through.
+SOLVE_OPTIONS = ("settings", "progress", "times", "keep", "convergence_tol", "hitting_time",
+                 "obstacle", "max_steps", "warn")
+
+_PRESETS: dict = {}
+#: Registered presets: name -> :class:`Scenario` (a read-only live view).
+PRESETS = MappingProxyType(_PRESETS)
+#: Friction coefficient of the slipping robot behind presets whose pursuer is its
+#: equivalent kinematic car: preset name -> mu (read by validation).
+PRESET_FRICTION: dict = {}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A reachability problem as data.
+
+    Parameters
+    ----------
+    name : str
+        Preset name (or a label).
+    game : str
+        A registered game (:data:`games.base.GAMES`).
+    parameters : mapping
+        Keyword parameters of the game (see its class).
+    lo, hi, shape, periodic : sequences
+        The grid (see :class:`hjreach.Grid`), in the game's state order.
+    horizon : float
+        Time-to-go (s) the set is computed to.
+    mode : {"brt", "brs"}
+        Tube or set.
+    scheme, time_integrator : str
+        Spatial scheme and TVD Runge-Kutta order (see :class:`hjreach.SolverSettings`).
+    description : str
+    """
+
+    name: str
+    game: str
+    parameters: Mapping
+    lo: tuple
+    hi: tuple
+    shape: tuple
+    periodic: tuple
+    horizon: float
+    mode: str = "brt"
+    scheme: str = "weno5"
+    time_integrator: str = "rk3"
+    description: str = ""
+    _dynamics: object = field(default=None, init=False, repr=False, compare=False)
+    _grid: object = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        params = MappingProxyType(dict(get_game(self.game).check_parameters(self.parameters)))
+        object.__setattr__(self, "parameters", params)
+        dyn = make_game(self.game, params)
+        ndim = dyn.ndim
+        shape = self.shape
+        if isinstance(shape, (int, np.integer)) and not isinstance(shape, bool):
+            shape = (int(shape),) * ndim
+        for key, value in (("shape", shape), ("lo", self.lo), ("hi", self.hi), ("periodic", self.periodic)):
+            if np.ndim(value) != 1 or len(value) != ndim:
+                raise InputError(f"{key} must have {ndim} entries ({', '.join(dyn.state_names)}) for game "
+                                 f"{self.game}, got {value!r}")
+        grid = hjreach.Grid(self.lo, self.hi, shape, self.periodic)
+        if grid.ndim != ndim:
+            raise InputError(f"the grid has {grid.ndim} axes but game {self.game} has {ndim} states "
+                             f"({', '.join(dyn.state_names)})")
+        try:
+            horizon = float(self.horizon)
+        except (TypeError, ValueError):
+            raise InputTypeError(f"horizon must be a number of seconds, got {self.horizon!r}") from None
+        if not (math.isfinite(horizon) and horizon > 0):
+            raise InputError(f"horizon must be a finite number > 0, got {self.horizon!r}")
+        if self.mode not in hjreach.MODES:
+            raise InputError(f"mode must be one of {', '.join(hjreach.MODES)}, got {self.mode!r}")
+        hjreach.SolverSettings(scheme=self.scheme, time_integrator=self.time_integrator)
+        for name, value in (("lo", grid.lo), ("hi", grid.hi), ("shape", grid.shape),
+                            ("periodic", grid.periodic), ("horizon", horizon),
+                            ("_dynamics", dyn), ("_grid", grid)):
+            object.__setattr__(self, name, value)
+
+    # ------------------------------------------------------------------ building
+    @property
+    def dynamics(self):
+        """The game object (validated on construction)."""
+        return self._dynamics
+
+    @property
+    def grid(self) -> hjreach.Grid:
+        return self._grid
+
+    def settings(self, **kwargs) -> hjreach.SolverSettings:
+        """Solver settings with this scenario's scheme and integrator (``kwargs`` add e.g. ``cfl``)."""
+        return hjreach.SolverSettings(scheme=self.scheme, time_integrator=self.time_integrator, **kwargs)
+
+    def build(self):
+        """``(grid, dynamics, target, horizon)`` ready for :func:`hjreach.solve`."""
+        return self._grid, self._dynamics, self._dynamics.target(self._grid), self.horizon
+
+    def replace(self, **overrides) -> Scenario:
+        """A copy with scenario fields (``lo``, ``hi``, ``shape``, ``periodic``, ``horizon``,
+        ``mode``, ``scheme``, ``time_integrator``, ``name``, ``description``) or game
+        parameters replaced.  Giving ``R1`` drops a preset's ``w1_max`` and vice versa."""
+        own = {f.name for f in fields(self) if f.init and f.name not in ("game", "parameters")}
+        cls = get_game(self.game)
+        allowed = set(cls.parameter_names)
+        unknown = sorted(set(overrides) - own - allowed)
+        if unknown:
+            raise InputTypeError(f"unknown override(s) {', '.join(unknown)} for a {self.game} scenario; "
+                            f"allowed: {', '.join(sorted(own | allowed))}")
+        params = dict(self.parameters)
+        for key in sorted(overrides.keys() & allowed):
+            alt = cls.parameter(key).alternative
+            if alt in overrides:
+                raise InputError(f"give either {key} or {alt}, not both "
+                                 f"(got {key}={overrides[key]!r}, {alt}={overrides[alt]!r})")
+            params.pop(alt, None)
+            params[key] = overrides[key]
+        changes = {k: v for k, v in overrides.items() if k in own}
+        return replace(self, parameters=params, **changes)
+
+    def to_dict(self) -> dict:
+        """JSON-friendly description (for metadata and scenario files)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+        out["parameters"] = dict(self.parameters)
+        for k in ("lo", "hi", "shape", "periodic"):
+            out[k] = list(out[k])
+        return out
+
+
+# --------------------------------------------------------------------------- presets
+
+
+def register_preset(scenario: Scenario, friction: float = None) -> Scenario:
+    """Add ``scenario`` to :data:`PRESETS` under its name (``friction``: of the slipping robot
+    behind its pursuer, if any).  A name can be registered once."""
+    if not isinstance(scenario, Scenario):
+        raise InputTypeError(f"a preset must be a Scenario, got {type(scenario).__name__}")
+    if scenario.name in _PRESETS and _PRESETS[scenario.name] != scenario:
+        raise InputError(f"preset name {scenario.name!r} is taken")
+    _PRESETS[scenario.name] = scenario
+    if friction is not None:
+        PRESET_FRICTION[scenario.name] = hjreach.errors.number("friction", friction, positive=True)
+    return scenario
+
+
+def register_game_presets(cls) -> None:
+    """Register the presets a game class lists in ``presets`` (called by :func:`games.base.register`)."""
+    for spec in cls.presets:
+        spec = dict(spec)
+        friction = spec.pop("friction", None)
+        register_preset(Scenario(game=cls.name, **spec), friction)
+
+
+def list_presets() -> list:
+    """Preset names, in registration order."""
+    return list(_PRESETS)
+
+
+def game_defaults() -> dict:
+    """Game name -> the preset a bare game name stands for."""
+    return {name: cls.default_preset for name, cls in GAMES.items()}
+
+
+def get_preset(name: str) -> Scenario:
+    """The scenario of preset ``name``; a bare game name gives that game's default problem."""
+    if name in _PRESETS:
+        return _PRESETS[name]
+    if name in GAMES and GAMES[name].default_preset in _PRESETS:
+        return replace(_PRESETS[GAMES[name].default_preset], name=name)
+    raise InputError(f"unknown preset or game {name!r}; presets: {', '.join(_PRESETS)}; "
+                     f"games: {', '.join(GAMES)}")
+
+
+# --------------------------------------------------------------------------- solving
+
+
+def solve_scenario(scenario: Scenario, *, settings=None, progress=None, times=None, keep="last",
+                   convergence_tol=None, hitting_time=False, obstacle=None, max_steps=None,
+                   warn: bool = True):
+    """Solve ``scenario`` with :func:`hjreach.solve` and check the domain boundary.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    settings : hjreach.SolverSettings, optional
+        Default: the scenario's scheme and integrator with the solver's default CFL.
+    progress, times, keep, convergence_tol, hitting_time, obstacle, max_steps
+        Passed to :func:`hjreach.solve`.
+    warn : bool
+        Warn (:class:`DomainClippingWarning`) when the set touches the domain boundary.
+
+    Returns
+    -------
+    hjreach.Result
+        ``metadata`` holds ``game``, ``parameters``, ``preset``, ``scenario``, ``units``
+        (of the state axes, for figure labels) and ``boundary_touch``.
+    """
+    if not isinstance(scenario, Scenario):
+        raise InputTypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+    grid, dyn, target, horizon = scenario.build()
+    if settings is None:
+        settings = scenario.settings()
+    extra = {} if max_steps is None else {"max_steps": max_steps}
+    result = hjreach.solve(grid, dyn, target, horizon, settings=settings, mode=scenario.mode,
+                           obstacle=obstacle, times=times, keep=keep, convergence_tol=convergence_tol,
+                           hitting_time=hitting_time, progress=progress,
+                           metadata={"game": scenario.game, "parameters": dyn.parameters(),
+                                     "preset": scenario.name, "scenario": scenario.to_dict(),
+                                     "units": dict(zip(dyn.state_names, dyn.state_units))},
+                           **extra)
+    check_boundary(result, dyn.state_names, warn=warn)
+    return result
+
+
+def solve_preset(name: str, **overrides):
+    """Solve preset ``name`` with overrides.
+
+    Keyword arguments named in :data:`SOLVE_OPTIONS` go to :func:`solve_scenario`; the others
+    override scenario fields or game parameters (see :meth:`Scenario.replace`), e.g.
+    ``solve_preset("air3d", shape=(75, 58, 73), w1_max=1.5)``.
+    """
+    solve_kw = {k: overrides.pop(k) for k in list(overrides) if k in SOLVE_OPTIONS}
+    scenario = get_preset(name)
+    if overrides:
+        scenario = scenario.replace(**overrides)
+    return solve_scenario(scenario, **solve_kw)
+
+
+def run_scenario(scenario: Scenario, *, settings=None, pursuer_model=None, progress=None, times=None,
+                 keep="last", hitting_time=False, warn=True):
+    """:func:`solve_scenario` plus ``pursuer_model`` in the metadata (the slipping robot
+    behind the pursuer, read back by validation), when given."""
+    result = solve_scenario(scenario, settings=settings, progress=progress, times=times, keep=keep,
+                            hitting_time=hitting_time, warn=warn)
+    if pursuer_model is not None:
+        result.metadata["pursuer_model"] = dict(pursuer_model)
+    return result
