@@ -370,7 +370,7 @@ def test_table_has_both_columns():
         assert row["radius_formula_m"] == pytest.approx(seed[(row["speed_mps"], row["friction"])], abs=0.051)
         assert row["radius_esc_m"] is None
     text = hj("table", "--no-esc").stdout
-    assert "R (6.6)" in text and "R ESC" in text and "seed R" in text
+    assert "R (6.6)" in text and "R ESC" in text and "printed R" in text
 
 
 def test_presets_and_help():
@@ -392,3 +392,32 @@ def test_progress_bars_are_off_when_quiet_or_not_on_a_terminal():
         progress, close = cli._count_bar(quiet, "x")
         assert progress is None
         close()
+
+
+def test_progress_bars_draw_on_a_terminal(monkeypatch):
+    """With stderr a terminal the bars exist, follow the solver's calls and close cleanly."""
+    import io
+
+    import cli
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    term = Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    progress, close = cli._progress_bar(quiet=False)
+    assert callable(progress)
+    progress(0.5, 2.0, 7)
+    progress(2.0, 2.0, 30)
+    close()
+    text = term.getvalue()
+    assert "time-to-go 0.500/2 s, 7 steps" in text and "time-to-go 2.000/2 s, 30 steps" in text
+    assert "100%" in text
+    count, close = cli._count_bar(False, "validate kinematic")
+    count(3, 4)
+    close()
+    assert "validate kinematic" in term.getvalue() and "3/4" in term.getvalue()
+    quiet, close = cli._progress_bar(quiet=True)          # --quiet wins on a terminal too
+    assert quiet is None
+    close()

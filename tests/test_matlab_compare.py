@@ -2,7 +2,6 @@
 results: self-agreement, analytic offsets, coarser grids, bad input."""
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,9 +10,10 @@ import scipy.io
 import hjreach
 from hjreach.compare import compare_results
 from hjreach.matlab import export_mat, load_mat, load_mat_result
+from tests.paths import TOOLBOXLS_AIR3D_FIXTURES
 
 TWO_PI = 2.0 * math.pi
-FIXTURES = Path("/work/shared/reference-data/toolboxls-air3d-kernel-fixtures.mat")
+FIXTURES = TOOLBOXLS_AIR3D_FIXTURES
 
 
 def tube_result(n, m, radius=1.0, keep_all=False):
@@ -78,7 +78,8 @@ def test_mat_round_trip_to_grid_and_values(tmp_path):
     assert np.array_equal(back.values, res.values) and np.array_equal(back.times, res.times)
     assert back.metadata["game"] == "analytic-tube"
     # 1-D and 2-D grids
-    for g in (hjreach.Grid((0.0,), (1.0,), (7,)), hjreach.Grid((0.0, -1.0), (1.0, TWO_PI - 1.0), (5, 8), (False, True))):
+    for g in (hjreach.Grid((0.0,), (1.0,), (7,)),
+              hjreach.Grid((0.0, -1.0), (1.0, TWO_PI - 1.0), (5, 8), (False, True))):
         r = hjreach.Result(grid=g, value=np.arange(g.size, dtype=float).reshape(g.shape), times=np.array([1.0]))
         export_mat(r, tmp_path / "s.mat")
         g2, v2 = load_mat(tmp_path / "s.mat")
@@ -88,8 +89,6 @@ def test_mat_round_trip_to_grid_and_values(tmp_path):
 def test_toolboxls_style_grid_from_reference_data(tmp_path):
     """A grid struct built only from what ToolboxLS itself stores (min, max, N, function-handle
     names) in a file written by ToolboxLS under Octave: psi periodic with max = last node."""
-    if not FIXTURES.exists():
-        pytest.skip("reference data not available")
     ref = scipy.io.loadmat(FIXTURES)
     bdry = np.empty((3, 1), dtype=object)
     bdry[:, 0] = ["addGhostExtrapolate", "addGhostExtrapolate", "addGhostPeriodic"]

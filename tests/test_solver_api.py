@@ -234,12 +234,22 @@ def test_obstacle_blocks_the_tube():
 
 
 def test_convergence_stop():
-    """A tube whose growth stops: a rotating disk containing the origin-centred band."""
-    g = hjreach.Grid((-1, -1), (1, 1), (31, 31))
-    target = ball(g, (0.0, 0.0), 0.4)  # rotation-invariant: nothing changes
-    r = hjreach.solve(g, Rotation(1.0), target, 10.0, convergence_tol=1e-3)
-    assert r.metadata["converged"] and r.metadata["final_time"] < 10.0
-    assert r.metadata["steps"] < 50
+    """A tube whose growth stops: the Homicidal Chauffeur's bounded capture region (Fig. 6.15,
+    (6.2) fails).  The solve must stop once the value no longer changes, not before: at the
+    stop the set and the value are those a solve twice as long gives, while at half the
+    stop time the value was still far from them."""
+    from games import solve_preset
+
+    stopped = solve_preset("hc-limited", shape=41, horizon=6.0, convergence_tol=1e-3, warn=False)
+    t_stop = stopped.metadata["final_time"]
+    assert stopped.metadata["converged"] and 0.2 < t_stop < 6.0
+    assert stopped.times[-1] == t_stop
+    longer = solve_preset("hc-limited", shape=41, horizon=min(2.0 * t_stop, 6.0), warn=False)
+    early = solve_preset("hc-limited", shape=41, horizon=0.5 * t_stop, warn=False)
+    assert np.count_nonzero((stopped.value <= 0) != (longer.value <= 0)) <= 2
+    settled = np.max(np.abs(longer.value - stopped.value))
+    assert settled < 1e-3 * t_stop
+    assert np.max(np.abs(early.value - stopped.value)) > 10 * settled
 
 
 def test_progress_callback_and_exact_landing(small):

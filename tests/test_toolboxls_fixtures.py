@@ -1,6 +1,6 @@
 """Agreement with an independent implementation: ToolboxLS 1.1 operator outputs.
 
-The fixtures (``../shared/reference-data``, see its README) hold ToolboxLS's one-sided
+The fixtures (``tests/data``, see its README) hold ToolboxLS's one-sided
 derivatives, ghost values, Lax-Friedrichs term, CFL bound, clamped tube update and single
 RK steps on a 13 x 11 x 12 Air3D-type grid.  Everything must match to round-off.
 
@@ -9,8 +9,6 @@ a global per-axis epsilon.  With ``weno_epsilon="global"`` we reproduce ToolboxL
 round-off; with the default the difference is bounded below (a tiny fraction of the
 derivative scale).
 """
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -18,8 +16,9 @@ import hjreach
 from hjreach.solver import SolverSettings, _Stepper
 from hjreach.stencils import _value
 from tests.air3d_ref import Air3DReference
+from tests.paths import TOOLBOXLS_AIR3D_FIXTURES
 
-FIXTURES = Path(__file__).resolve().parents[2] / "shared" / "reference-data" / "toolboxls-air3d-kernel-fixtures.mat"
+FIXTURES = TOOLBOXLS_AIR3D_FIXTURES
 ROUND_OFF = 1e-12
 
 @pytest.fixture(scope="module")

@@ -123,7 +123,7 @@ class AwareFormationGains:
                 raise ValueError(f"s^3 + {i} s^2 + {v} s + {p} is not Hurwitz: need {i} {v} > {p}")
 
     @classmethod
-    def matching(cls, blind: BlindFormationGains, a: float = 100.0) -> "AwareFormationGains":
+    def matching(cls, blind: BlindFormationGains, a: float = 100.0) -> AwareFormationGains:
         """``(s + a)(s^2 + kv s + kp)`` for each output (the seed's construction, a = 100)."""
         if not isinstance(blind, BlindFormationGains):
             raise TypeError(f"blind must be BlindFormationGains, got {type(blind).__name__}")

@@ -385,7 +385,7 @@ class SlipAwareGains:
                              f"ki1={self.ki1}, kv1={self.kv1}, kp={self.kp}")
 
     @classmethod
-    def matching(cls, blind: SlipBlindGains, a: float = 50.0) -> "SlipAwareGains":
+    def matching(cls, blind: SlipBlindGains, a: float = 50.0) -> SlipAwareGains:
         """Gains whose closed loop is (4.1) times ``a / (s + a)``, eq. (4.4):
         ``(s + a)(s^2 + kv1 s + kp)`` and ``(s + a)(s + kv2)``."""
         if not isinstance(blind, SlipBlindGains):

@@ -156,7 +156,7 @@ class RobotParams:
     def Iw(self) -> float:
         return self.wheel_spin_inertia_kgm2
 
-    def replace(self, **changes) -> "RobotParams":
+    def replace(self, **changes) -> RobotParams:
         """Return a validated copy with some fields changed (unknown names raise TypeError)."""
         names = {f.name for f in fields(self)}
         unknown = sorted(set(changes) - names)

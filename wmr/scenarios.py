@@ -25,7 +25,7 @@ import inspect
 import os
 import tempfile
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

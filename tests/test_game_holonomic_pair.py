@@ -1,0 +1,167 @@
+"""A new game in one file: a holonomic pursuer against a holonomic evader.
+
+Nothing outside this file knows the game.  Defining the class registers it (with its
+preset), and from then on the command line (``solve``, ``plot``, ``mesh``, ``validate``),
+scenario files, validation and the Python API use it.
+
+The game: both players move at constant speeds in any direction they choose, the pursuer at
+``vp``, the evader at ``ve < vp``; the state is the evader's position relative to the
+pursuer in world axes, ``xdot = ve e - vp q`` for unit vectors ``q`` (pursuer) and ``e``
+(evader).  With the pursuer minimising and the evader maximising ``p . f``,
+``H(x, p) = -(vp - ve) |p|``: the pursuer closes the distance at ``vp - ve`` whatever the
+evader does, so the capture tube of horizon ``T`` is the disc ``|x| <= l + (vp - ve) T``
+and its value is exactly ``max(|x| - (vp - ve) T, 0) - l`` (Hopf-Lax: the least initial
+value within reach ``(vp - ve) T``).
+"""
+import json
+import math
+
+import numpy as np
+import pytest
+from numba import njit
+
+import hjreach
+from cli import main
+from games.base import Game, Parameter, check_role
+from hjreach.measures import reach_along
+from tests.game_contract import check_contract
+
+
+@njit(cache=True)
+def holonomic_pair_hamiltonian(x, p, params):
+    return -(params[0] - params[1]) * math.sqrt(p[0] * p[0] + p[1] * p[1])
+
+
+@njit(cache=True)
+def holonomic_pair_bounds(x, p_lo, p_hi, params):
+    c = params[0] - params[1]
+    return (c, c)
+
+
+class HolonomicPair(Game):
+    """Holonomic pursuer (speed ``vp``) against a holonomic evader (speed ``ve < vp``)."""
+
+    name = "holonomic-pair"
+    title = "holonomic pair"
+    state_names = ("x", "y")
+    state_units = ("m", "m")
+    PARAMETERS = (
+        Parameter("vp", "pursuer speed", "m/s", 1.0, minimum=0.0, player="pursuer"),
+        Parameter("ve", "evader speed", "m/s", 0.5, minimum=0.0, player="evader"),
+        Parameter("l", "capture radius", "m", 0.3, minimum=0.0),
+    )
+    default_preset = "holonomic-pair-1s"
+    presets = (dict(name="holonomic-pair-1s", parameters=dict(vp=1.0, ve=0.5, l=0.3), lo=(-2.0, -2.0),
+                    hi=(2.0, 2.0), shape=(41, 41), periodic=(False, False), horizon=1.0,
+                    description="holonomic pursuer 1 m/s vs evader 0.5 m/s, capture at 0.3 m"),)
+    hamiltonian = staticmethod(holonomic_pair_hamiltonian)
+    partial_bounds = staticmethod(holonomic_pair_bounds)
+
+    def __init__(self, vp, ve, l):
+        self.vp, self.ve, self.l = self.check("vp", vp), self.check("ve", ve), self.check("l", l)
+        if not self.vp > self.ve:
+            raise hjreach.InputError(f"vp must be > ve, got vp={vp!r}, ve={ve!r}")
+        super().__init__([self.vp, self.ve, self.l])
+
+    def parameters(self):
+        return {"vp": self.vp, "ve": self.ve, "l": self.l}
+
+    capture_radius = property(lambda self: self.l)
+    pursuer_speed = property(lambda self: self.vp)
+    evader_speed = property(lambda self: self.ve)
+    pursuer_turn_rate = property(lambda self: math.inf)
+    evader_turn_rate = property(lambda self: math.inf)
+
+    @classmethod
+    def pursuer_overrides(cls, speed, turn_rate):
+        return {"vp": speed}                    # a holonomic pursuer has no turn bound
+
+    def optimal_controls(self, x, p):
+        heading = math.atan2(p[1], p[0]) if (p[0] or p[1]) else 0.0
+        return np.array([heading]), np.array([heading])     # both along grad V
+
+    def dynamics(self, x, u_pursuer, u_evader):
+        hp = np.asarray(u_pursuer, dtype=np.float64)[..., 0]
+        he = np.asarray(u_evader, dtype=np.float64)[..., 0]
+        f = (self.ve * np.cos(he) - self.vp * np.cos(hp), self.ve * np.sin(he) - self.vp * np.sin(hp))
+        return np.stack(np.broadcast_arrays(*f), axis=-1)
+
+    def control_samples(self, role):
+        check_role(role)
+        return np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)[:, None]
+
+    def to_game(self, pursuer_pose, evader_pose):
+        return np.asarray(evader_pose, dtype=np.float64)[..., :2] - np.asarray(pursuer_pose, dtype=np.float64)[..., :2]
+
+    def from_game(self, state, reference_pose=(0.0, 0.0, 0.0)):
+        p = np.asarray(reference_pose, dtype=np.float64)
+        s = np.asarray(state, dtype=np.float64).ravel()
+        return p.copy(), np.array([p[0] + s[0], p[1] + s[1], 0.0])
+
+    def command_from_control(self, role, u, pursuer_pose, evader_pose):
+        return float(np.asarray(u).ravel()[0])              # a world heading
+
+
+RADIUS_AT_1S = 0.3 + (1.0 - 0.5) * 1.0
+
+
+def test_the_new_game_keeps_the_contract():
+    check_contract(HolonomicPair)
+
+
+def test_python_api_matches_the_exact_tube():
+    from games import get_preset, solve_preset
+
+    assert get_preset("holonomic-pair").game == "holonomic-pair"           # bare game name
+    res = solve_preset("holonomic-pair-1s")
+    grid = res.grid
+    x, y = grid.coordinates()
+    exact = np.maximum(np.hypot(x, y) - (1.0 - 0.5) * 1.0, 0.0) - 0.3
+    assert np.max(np.abs(res.value - exact)) < 0.5 * grid.spacing[0]
+    for angle in (0.0, 1.0, 2.5):
+        assert reach_along(grid, res.value, (math.cos(angle), math.sin(angle))) == pytest.approx(RADIUS_AT_1S,
+                                                                                               abs=0.02)
+    assert res.metadata["units"] == {"x": "m", "y": "m"}
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    path = tmp_path_factory.mktemp("holo") / "holo.npz"
+    assert main(["solve", "holonomic-pair", "--ve", "0.4", "--out", str(path), "--hitting-time", "--quiet"]) == 0
+    return path
+
+
+def test_cli_solve_plot_mesh_validate(solved, tmp_path, capsys):
+    radius = 0.3 + (1.0 - 0.4) * 1.0
+    res = hjreach.Result.load(solved)
+    assert res.metadata["game"] == "holonomic-pair" and res.metadata["parameters"]["ve"] == 0.4
+    assert main(["mesh", str(solved), "--out", str(tmp_path / "c.csv"), "--json"]) == 0
+    mesh = json.loads(capsys.readouterr().out)
+    assert mesh["measure"] == pytest.approx(math.pi * radius ** 2, rel=0.02)
+    assert main(["plot", str(solved), "--out", str(tmp_path / "p.png")]) == 0
+    assert (tmp_path / "p.png").stat().st_size > 0
+    capsys.readouterr()
+    assert main(["validate", str(solved), "--samples", "6", "--json", "--quiet"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["game"] == "holonomic-pair"
+    assert rep["inside"]["samples"] == rep["outside"]["samples"] == 6
+    assert rep["inside"]["agree"] == 6 and rep["outside"]["agree"] == 6
+    # a captured run takes the closing time (|x| - l) / (vp - ve)
+    assert rep["inside"]["capture_time_s"]["max"] <= 1.0 + rep["settings"]["tolerance_s"]
+
+
+def test_cli_options_and_scenario_files_come_from_the_parameters(tmp_path, capsys):
+    toml = tmp_path / "holo.toml"
+    toml.write_text('game = "holonomic-pair"\n[parameters]\nve = 0.25\n[grid]\nshape = 21\n'
+                    '[solver]\nhorizon = 0.5\n')
+    out = tmp_path / "f.npz"
+    assert main(["solve", "--scenario", str(toml), "--out", str(out), "--json", "--quiet"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["game"] == "holonomic-pair" and summary["parameters"] == {"vp": 1.0, "ve": 0.25, "l": 0.3}
+    assert main(["solve", "holonomic-pair", "--ve", "-1", "--out", str(out)]) == 2
+    assert "--ve" in capsys.readouterr().err
+    assert main(["solve", "holonomic-pair", "--R1", "1", "--out", str(out)]) == 2
+    assert "does not apply" in capsys.readouterr().err
+    toml.write_text('game = "holonomic-pair"\n[parameters]\nR1 = 1.0\n')
+    assert main(["solve", "--scenario", str(toml), "--out", str(out)]) == 2
+    assert "R1" in capsys.readouterr().err
