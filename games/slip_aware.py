@@ -64,6 +64,7 @@ from numba import njit
 
 from hjreach import Dynamics
 from hjreach import targets as _targets
+from hjreach.errors import number
 
 from . import _checks
 
@@ -142,10 +143,10 @@ def default_w_shape(n=None):
 
 def _model_args(d):
     """Checked reduced-model numbers (dict with lag_s, k_eta, d_omega, d_eta, d_speed)."""
-    return (_checks.number("lag_s", d["lag_s"], positive=True), _checks.number("k_eta", d["k_eta"]),
-            _checks.number("d_omega", d["d_omega"], nonnegative=True),
-            _checks.number("d_eta", d["d_eta"], nonnegative=True),
-            _checks.number("d_speed", d["d_speed"], nonnegative=True))
+    return (number("lag_s", d["lag_s"], positive=True), number("k_eta", d["k_eta"]),
+            number("d_omega", d["d_omega"], nonnegative=True),
+            number("d_eta", d["d_eta"], nonnegative=True),
+            number("d_speed", d["d_speed"], nonnegative=True))
 
 
 def _rot_to_body(pursuer_pose, evader_pose):
@@ -164,8 +165,8 @@ class _SlipAwareBase(Dynamics):
     _PURSUER_SAMPLES = np.array([[-1.0], [0.0], [1.0]])
 
     def _set_model(self, v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, robot):
-        self.v1 = _checks.number("v1", v1, positive=True)
-        self.w1_max = _checks.number("w1_max", w1_max, positive=True)
+        self.v1 = number("v1", v1, positive=True)
+        self.w1_max = number("w1_max", w1_max, positive=True)
         self.lag_s, self.k_eta, self.d_omega, self.d_eta, self.d_speed = _model_args(
             dict(lag_s=lag_s, k_eta=k_eta, d_omega=d_omega, d_eta=d_eta, d_speed=d_speed))
         self.robot = dict(robot) if robot else None
@@ -185,6 +186,11 @@ class _SlipAwareBase(Dynamics):
     @property
     def capture_radius(self) -> float:
         return self.l
+
+    def capture_distance(self, states) -> np.ndarray:
+        """``hypot(x, y) - l`` (m), ``<= 0`` captured."""
+        s = np.asarray(states, dtype=np.float64)
+        return np.hypot(s[..., 0], s[..., 1]) - self.l
 
     @property
     def yaw_axis(self) -> int:
@@ -259,12 +265,12 @@ class SlipAwareTwoCars(_SlipAwareBase):
     def __init__(self, v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, v2, l, *, w2_max=None, R2=None,
                  robot=None):
         self._set_model(v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, robot)
-        self.v2 = _checks.number("v2", v2, positive=True)
-        self.l = _checks.number("l", l, positive=True)
+        self.v2 = number("v2", v2, positive=True)
+        self.l = number("l", l, positive=True)
         if (w2_max is None) == (R2 is None):
             raise ValueError(f"give exactly one of w2_max (rad/s) or R2 (m), got w2_max={w2_max!r}, R2={R2!r}")
-        self.w2_max = (_checks.number("w2_max", w2_max, nonnegative=True) if w2_max is not None
-                       else self.v2 / _checks.number("R2", R2, positive=True))
+        self.w2_max = (number("w2_max", w2_max, nonnegative=True) if w2_max is not None
+                       else self.v2 / number("R2", R2, positive=True))
         super().__init__([self.v1, self.v2, self.w1_max, self.w2_max, self.lag_s, self.k_eta, self.d_omega,
                           self.d_eta, self.d_speed, self.l])
 
@@ -360,8 +366,8 @@ class SlipAwareHomicidalChauffeur(_SlipAwareBase):
 
     def __init__(self, v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, v2, l, *, robot=None):
         self._set_model(v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, robot)
-        self.v2 = _checks.number("v2", v2, positive=True)
-        self.l = _checks.number("l", l, positive=True)
+        self.v2 = number("v2", v2, positive=True)
+        self.l = number("l", l, positive=True)
         super().__init__([self.v1, self.v2, self.w1_max, self.lag_s, self.k_eta, self.d_omega, self.d_eta,
                           self.d_speed, self.l])
 

@@ -29,8 +29,9 @@ from types import SimpleNamespace
 import numpy as np
 
 import hjreach
+from hjreach.errors import number
 
-from . import _checks
+from .sampling import sample_states
 from .simulate import (
     HolonomicPlayer,
     KinematicCar,
@@ -39,7 +40,6 @@ from .simulate import (
     simulate_game,
 )
 from .slip_aware import SlipAwareHomicidalChauffeur, SlipAwareTwoCars
-from .validate import sample_states
 
 __all__ = ["SLIP_PURSUERS", "SlipAwarePlay", "default_grid", "solve_slip_aware", "slice_at_yaw_rate",
            "validate_slip_aware", "make_slip_pursuer", "game_from_slip_result"]
@@ -111,7 +111,7 @@ class SlipAwarePlay:
         self.horizon = None if self.times is None else float(self.times[-1] if horizon is None else horizon)
         if lookahead_s is None:
             lookahead_s = 2.0 * min(grid.spacing[:2]) / max(game.v1, game.v2)
-        self.lookahead = _checks.number("lookahead_s", lookahead_s, positive=True)
+        self.lookahead = number("lookahead_s", lookahead_s, positive=True)
         self._up = game.control_samples("pursuer")
         self._ue = game.control_samples("evader")
         self._lo = np.array([lo if not per else -np.inf for lo, per in zip(grid.lo, grid.periodic)])
@@ -249,8 +249,8 @@ def validate_slip_aware(result, game, pursuer="slipping-lag", *, samples=100, ma
         raise ValueError(f"pursuer must be one of {', '.join(SLIP_PURSUERS)}, got {pursuer!r}")
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
         raise ValueError(f"samples must be an integer >= 1, got {samples!r}")
-    margin = _checks.number("margin", margin, nonnegative=True)
-    dt = _checks.number("dt", dt, positive=True)
+    margin = number("margin", margin, nonnegative=True)
+    dt = number("dt", dt, positive=True)
     t_start = time.perf_counter()
     meta = result.metadata if isinstance(result.metadata, dict) else {}
     horizon = float(meta.get("horizon", result.times[-1]))
