@@ -54,6 +54,18 @@ Dissipation bounds (``|dH/dp_i|`` over all inputs, independent of the costate), 
 
 Modelling assumptions: see :mod:`wmr.reduced` (the disturbance bounds are observed maxima over
 identification manoeuvres times a safety factor, not proofs).  The pursuer's speed is fixed.
+The game's pursuer frame is the robot's *body* frame at P0 (heading phi, not the direction of
+P0's velocity); its steady sideslip ``-k_eta w`` is part of the nominal dynamics.
+
+Notes on the dissertation: section 6.4 (before (6.5)) dismisses the dynamic pursuer as a
+nine-dimensional game; the reduced model here needs one state more than the kinematic games
+because the robot's yaw rate is the only slow internal state that matters at game time scales
+(the lateral slip settles within the prefilter lag and is bounded as a disturbance).  Two
+findings against section 6.5-6.6: (6.7)'s whole-plane capture does not carry over to the robot
+at 1 m/s on friction 0.3 (its torque bound forces a 0.3 s yaw-rate lag, and the half-speed
+evader then escapes from most of the plane), and for growing friction the sets approach those
+of the torque-limited rolling robot, not those of the kinematic car of (6.6), whose turn bound
+grows without limit (see ``bench/slip_aware.py``).  No new typo found in chapter VI.
 """
 from __future__ import annotations
 
