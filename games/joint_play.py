@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from hjreach.errors import InputError
+from hjreach.result import finite_hit_time
 
 from .simulate import OptimalStrategy
 
@@ -79,9 +80,9 @@ def time_dependent(result):
 
 
 def hit_time_values(result, horizon):
-    """The hitting time with ``inf`` (never captured) replaced by ``2 horizon + 1`` s."""
-    h = np.asarray(result.hit_time, dtype=np.float64)
-    return np.where(np.isfinite(h), h, 2.0 * horizon + 1.0)
+    """The hitting time with ``inf`` (never captured) replaced by the stand-in of
+    :func:`hjreach.result.finite_hit_time`."""
+    return finite_hit_time(result.hit_time, horizon)
 
 
 def make_play(strategy, game, result, lookahead_s, on="value"):

@@ -67,7 +67,7 @@ import hjreach
 from hjreach.errors import InputError, InputTypeError, number
 
 from .base import GAMES, make_game
-from .joint_play import STRATEGIES, JointOptimalPlay, make_play, time_dependent
+from .joint_play import STRATEGIES, JointOptimalPlay, hit_time_values, make_play, time_dependent
 from .pursuers import PURSUERS, make_pursuer, result_friction
 from .sampling import sample_states
 from .scenario import PRESET_FRICTION
@@ -285,8 +285,7 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     outs, v_out = sample_states(result, "outside", samples, margin=margin, band=band, rng=rng)
     hit = None
     if result.hit_time is not None:
-        h = np.asarray(result.hit_time, dtype=np.float64)
-        hit = np.where(np.isfinite(h), h, horizon)
+        hit = hit_time_values(result, horizon)
     play = make_play(strategy, game, result, lookahead_s)
     if inside_play not in INSIDE_PLAYS:
         raise InputError(f"inside_play must be one of {', '.join(INSIDE_PLAYS)}, got {inside_play!r}")

@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 from .grid import Grid
 from .mesh import zero_level_simplices
 from .result import Result
-from .errors import InputError, InputTypeError
+from .errors import InputError, InputTypeError, number
 
 __all__ = ["Comparison", "compare_results", "load_any"]
 
@@ -271,12 +271,7 @@ def compare_results(a, b, *, level=0.0, periodic=None) -> Comparison:
     a_label = str(a) if isinstance(a, (str, Path)) else "A"
     b_label = str(b) if isinstance(b, (str, Path)) else "B"
     ra, rb = load_any(a, periodic=periodic), load_any(b, periodic=periodic)
-    try:
-        level = float(level)
-    except (TypeError, ValueError):
-        raise InputTypeError(f"level must be a number, got {level!r}") from None
-    if not math.isfinite(level):
-        raise InputError(f"level must be finite, got {level!r}")
+    level = number("level", level)
     ga, gb = ra.grid, rb.grid
     if ga.ndim != gb.ndim:
         raise InputError(f"cannot compare a {ga.ndim}-D result with a {gb.ndim}-D one")

@@ -48,13 +48,14 @@ def number(name: str, value, *, positive: bool = False, nonnegative: bool = Fals
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
     if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, (numbers.Real, np.generic)):
-        raise InputTypeError(f"{name} must be a number, got {value!r}")
+        raise InputTypeError(f"{name} must be a real number, got {value!r}")
     try:
         out = float(value)
     except (TypeError, ValueError):
-        raise InputTypeError(f"{name} must be a number, got {value!r}") from None
+        raise InputTypeError(f"{name} must be a real number, got {value!r}") from None
     if math.isnan(out) or (finite and not math.isfinite(out)):
-        raise InputError(f"{name} must be finite, got {value!r}")
+        bound = " > 0 and" if positive else " >= 0 and" if nonnegative else ""
+        raise InputError(f"{name} must be{bound} finite, got {value!r}")
     if positive and not out > 0.0:
         raise InputError(f"{name} must be > 0, got {value!r}")
     if nonnegative and not out >= 0.0:

@@ -47,6 +47,7 @@ from .grid import Grid
 from .result import Result, ResultFileError, atomic_write
 from .result import json_default as _json_default
 from .errors import InputError, InputTypeError
+from .outputs import check_output_path
 
 __all__ = ["export_mat", "load_mat", "load_mat_result", "grid_struct", "PERIODIC_BDRY",
            "EXTRAPOLATE_BDRY"]
@@ -108,12 +109,7 @@ def export_mat(result: Result, path, *, all_times: bool = True) -> Path:
     """
     if not isinstance(result, Result):
         raise InputTypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
-    path = Path(path)
-    if path.suffix.lower() != ".mat":
-        raise InputError(f"MATLAB file path must end in .mat, got {str(path)!r}")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
+    path = Path(check_output_path(path, ".mat", "MATLAB file path"))
     grid = result.grid
     value = grid.check_values(result.value, "result.value").astype(np.float64)
     times = np.asarray(result.times, dtype=np.float64).ravel()

@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import io
 import json
-import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -53,7 +52,7 @@ from skimage import measure
 from .grid import Grid
 from .result import Result, atomic_write
 from .result import json_default as _json_default
-from .errors import InputError, InputTypeError
+from .errors import InputError, InputTypeError, number
 
 __all__ = [
     "MESH_FORMATS", "CONTOUR_FORMATS", "ZeroSetSummary",
@@ -94,13 +93,7 @@ def _value_and_grid(source, grid, ndim=None, what="result", hint=""):
 
 
 def _check_level(level):
-    try:
-        level = float(level)
-    except (TypeError, ValueError):
-        raise InputTypeError(f"level must be a number, got {level!r}") from None
-    if not math.isfinite(level):
-        raise InputError(f"level must be finite, got {level!r}")
-    return level
+    return number("level", level)
 
 
 def _shifted(value, level):

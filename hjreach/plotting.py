@@ -28,7 +28,8 @@ from matplotlib.patches import Circle, Patch
 
 from .grid import Grid
 from .result import Result, atomic_write
-from .errors import InputError, InputTypeError
+from .errors import InputError, InputTypeError, number
+from .outputs import check_output_path
 
 __all__ = ["plot_result", "plot_capture_region", "plot_slices", "default_slices", "slice_value",
            "axis_labels"]
@@ -55,23 +56,11 @@ def _check_result(result, ndims, what):
 
 
 def _check_png(path):
-    path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise InputError(f"figure path must end in .png, got {str(path)!r}")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
-    return path
+    return Path(check_output_path(path, ".png", "figure path"))
 
 
 def _check_number(name, value, positive=False):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputTypeError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(value) or (positive and value <= 0):
-        raise InputError(f"{name} must be a finite number{' > 0' if positive else ''}, got {value!r}")
-    return value
+    return number(name, value, positive=positive)
 
 
 def _check_pursuer(pursuer):

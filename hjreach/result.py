@@ -12,7 +12,8 @@ File contract (``.npz``, read by other tools):
   ``time_integrator``, ``cfl``, ``horizon``, ``steps``, ``wall_time_s`` (solve only),
   ``compile_time_s`` and ``version``;
 * optional ``values`` (every output time, time first) and ``hit_time`` (earliest
-  time-to-go at which ``V <= 0``; ``inf`` where never).
+  time-to-go at which ``V <= 0``; ``inf`` where never; :func:`finite_hit_time` is the one
+  finite stand-in for it).
 
 Files are written atomically: a temporary file in the target folder, then a rename.
 """
@@ -30,7 +31,7 @@ import numpy as np
 from .errors import InputError
 from .grid import Grid
 
-__all__ = ["Result", "ResultFileError", "atomic_write", "boundary_touch", "json_default"]
+__all__ = ["Result", "ResultFileError", "atomic_write", "boundary_touch", "finite_hit_time", "json_default"]
 
 REQUIRED_METADATA = ("game", "parameters", "scheme", "time_integrator", "cfl", "horizon", "steps",
                      "wall_time_s", "compile_time_s", "version")
@@ -157,6 +158,16 @@ class Result:
         grid = Grid(lo, hi, value.shape, periodic)
         return cls(grid=grid, value=value, times=contents["times"], values=contents.get("values"),
                    hit_time=contents.get("hit_time"), metadata=metadata)
+
+
+def finite_hit_time(hit_time, horizon):
+    """The hitting time with ``inf`` ("not captured within the horizon") replaced by
+    ``2 horizon + 1`` s: the one policy wherever a finite number is needed (interpolation,
+    steering by the hitting time).  The stand-in exceeds every finite hitting time by more
+    than the horizon, so interpolating between a reached and an unreached node never
+    predicts capture within the horizon by accident."""
+    h = np.asarray(hit_time, dtype=np.float64)
+    return np.where(np.isfinite(h), h, 2.0 * float(horizon) + 1.0)
 
 
 def json_default(obj):

@@ -132,7 +132,7 @@ def test_slip_aware_follower_linearises_l_and_psi_exactly():
     mp = io.model_vector(rob)
 
     def outs(xf, xl):
-        tf, tl = io._slip_terms(xf, mp, LOOK), io._slip_terms(xl, mp, 0.0)
+        tf, tl = io.slip_terms(xf, mp, LOOK), io.slip_terms(xl, mp, 0.0)
         c, s, cl, sl = math.cos(xf[2]), math.sin(xf[2]), math.cos(xl[2]), math.sin(xl[2])
         rho = DEFAULT.d + LOOK
         z = complex(xf[0] + rho * c - xl[0] - DEFAULT.d * cl, xf[1] + rho * s - xl[1] - DEFAULT.d * sl)

@@ -42,7 +42,7 @@ def test_slip_aware_path_following_linearises_exactly():
         def outputs(x):
             rho = DEFAULT.d + LOOK
             c, s = math.cos(x[2]), math.sin(x[2])
-            tm = io._slip_terms(x, mp, LOOK)
+            tm = io.slip_terms(x, mp, LOOK)
             vb = (x[3], tm[4] + LOOK * x[5])
             vw = (vb[0] * c - vb[1] * s, vb[0] * s + vb[1] * c)
             ab = (tm[13], tm[14])
@@ -98,7 +98,7 @@ def test_slip_aware_tracking_linearises_exactly():
 
     def kin(x):
         c, s = math.cos(x[2]), math.sin(x[2])
-        tm = io._slip_terms(x, mp, LOOK)
+        tm = io.slip_terms(x, mp, LOOK)
         vb = (x[3], tm[4] + LOOK * x[5])
         rho = DEFAULT.d + LOOK
         return np.array([x[0] + rho * c, x[1] + rho * s, vb[0] * c - vb[1] * s,

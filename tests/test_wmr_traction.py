@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from wmr.traction import (LATERAL, LINEAR_ALPHA, LINEAR_BETA, LONGITUDINAL, MagicFormula,
-                          _mf_force, _mf_slope, force_rate, lateral_force, linear_lateral_force,
+                          mf_force, mf_slope, force_rate, lateral_force, linear_lateral_force,
                           linear_longitudinal_force, longitudinal_force)
 
 
@@ -67,8 +67,8 @@ def test_slope_matches_finite_difference_and_kernels_match_numpy():
     np.testing.assert_allclose(curve.slope(s, 0.5), fd, rtol=1e-6, atol=1e-6)
     d, b, c, e = curve.coefficients(0.5)
     for si in s:
-        assert _mf_force(si, d, b, c, e) == pytest.approx(curve.force(si, 0.5), abs=1e-12)
-        assert _mf_slope(si, d, b, c, e) == pytest.approx(curve.slope(si, 0.5), abs=1e-9)
+        assert mf_force(si, d, b, c, e) == pytest.approx(curve.force(si, 0.5), abs=1e-12)
+        assert mf_slope(si, d, b, c, e) == pytest.approx(curve.slope(si, 0.5), abs=1e-9)
 
 
 @pytest.mark.parametrize("c,e", [(1.3, 0.0), (1.9, 0.5), (1.5, -1.0)])

@@ -39,6 +39,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from .params import DEFAULT, RobotParams
+from .shared import real
 from .traction import LATERAL, MagicFormula, check_friction
 
 __all__ = ["SEED_TABLE_I", "optimal_slip_angle", "max_lateral_force", "optimal_lateral_slip",
@@ -59,12 +60,7 @@ SEED_TABLE_I = (
 
 
 def _speed(v, name="speed_mps"):
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, got {v!r}")
-    v = float(v)
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be > 0 and finite, got {v}")
-    return v
+    return real(name, v, positive=True)
 
 
 def optimal_slip_angle(friction=0.3, curve: MagicFormula = LATERAL) -> float:

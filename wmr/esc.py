@@ -66,8 +66,9 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
-from .model import _TLIM as _MODEL_TLIM
-from .model import _advance, _aux_at
+from .model import advance, aux_at
+from .shared import ROBOT_TLIM as _MODEL_TLIM
+from .shared import real
 from .params import DEFAULT, GRAVITY_MPS2, RobotParams
 from .traction import check_friction
 
@@ -78,13 +79,23 @@ MODE_ESC = 0
 MODE_TRACK = 1
 
 # controller-state layout
-_ZH, _V, _F3H, _INTE, _U1, _U2, _F1D, _F2D, _W1P, _W2P, _T1P, _T2P, _INIT, _S, _F1B, _F2B, \
-    _E, _PHI = range(18)
-_NCS = 18
-# gain layout
-_GM, _GI, _GIW, _GR, _GB, _GD, _GT, _GLAM, _GALPHA, _GGAMMA, _GF3R, _GKV, _GPHIV, _GNOBS, \
-    _GEPS, _GAF, _GKTAU, _GPHIF, _GKW, _GTLIM, _GVMIN = range(21)
-_NG = 21
+# (wmr.shared)
+from .shared import (  # noqa: E402
+    ESC_STATE_E as _E, ESC_STATE_F1B as _F1B, ESC_STATE_F1D as _F1D, ESC_STATE_F2B as _F2B,
+    ESC_STATE_F2D as _F2D, ESC_STATE_F3H as _F3H, ESC_STATE_INIT as _INIT, ESC_STATE_INTE as _INTE,
+    ESC_STATE_PHI as _PHI, ESC_STATE_S as _S, ESC_STATE_SIZE as _NCS, ESC_STATE_T1P as _T1P,
+    ESC_STATE_T2P as _T2P, ESC_STATE_U1 as _U1, ESC_STATE_U2 as _U2, ESC_STATE_V as _V,
+    ESC_STATE_W1P as _W1P, ESC_STATE_W2P as _W2P, ESC_STATE_ZH as _ZH,
+)
+# gain layout (wmr.shared)
+from .shared import (  # noqa: E402
+    ESC_GAIN_AF as _GAF, ESC_GAIN_ALPHA as _GALPHA, ESC_GAIN_B as _GB, ESC_GAIN_D as _GD,
+    ESC_GAIN_EPS as _GEPS, ESC_GAIN_F3R as _GF3R, ESC_GAIN_GAMMA as _GGAMMA, ESC_GAIN_I as _GI,
+    ESC_GAIN_IW as _GIW, ESC_GAIN_KTAU as _GKTAU, ESC_GAIN_KV as _GKV, ESC_GAIN_KW as _GKW,
+    ESC_GAIN_LAM as _GLAM, ESC_GAIN_M as _GM, ESC_GAIN_NOBS as _GNOBS, ESC_GAIN_PHIF as _GPHIF,
+    ESC_GAIN_PHIV as _GPHIV, ESC_GAIN_R as _GR, ESC_GAIN_SIZE as _NG, ESC_GAIN_T as _GT,
+    ESC_GAIN_TLIM as _GTLIM, ESC_GAIN_VMIN as _GVMIN,
+)
 
 
 @njit(cache=True)
@@ -190,19 +201,6 @@ def _control_step(cs, g, x, mode, cmd, vref, tau):
     cs[_T2P] = t2
 
 
-def _real(name, value, *, positive=False, nonnegative=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    if positive and not value > 0:
-        raise ValueError(f"{name} must be > 0, got {value}")
-    if nonnegative and not value >= 0:
-        raise ValueError(f"{name} must be >= 0, got {value}")
-    return value
-
-
 @dataclass(frozen=True)
 class ESCGains:
     """Gains of the sliding-mode turning controller (all SI).
@@ -264,7 +262,7 @@ class ESCGains:
                 continue
             nonneg = f.name in ("speed_boundary", "observer_boundary", "force_gain_Nm",
                                 "force_boundary_N")
-            object.__setattr__(self, f.name, _real(f.name, val, positive=not nonneg,
+            object.__setattr__(self, f.name, real(f.name, val, positive=not nonneg,
                                                    nonnegative=nonneg))
         if not self.force_bound_factor > 0:
             raise ValueError(f"force_bound_factor must be > 0, got {self.force_bound_factor}")
@@ -334,7 +332,7 @@ class TurnController:
     def __init__(self, speed_mps, friction, *, mode="esc", direction=1, yaw_rate_radps=0.0,
                  params: RobotParams = DEFAULT, gains: ESCGains = ESCGains(),
                  control_period=1e-3):
-        self.speed_mps = _real("speed_mps", speed_mps, positive=True)
+        self.speed_mps = real("speed_mps", speed_mps, positive=True)
         self.friction = check_friction(friction)
         if mode not in ("esc", "track"):
             raise ValueError(f"mode must be 'esc' or 'track', got {mode!r}")
@@ -346,10 +344,10 @@ class TurnController:
             raise TypeError(f"gains must be an ESCGains, got {type(gains).__name__}")
         if mode == "esc" and not params.d > 0:
             raise ValueError(f"the ESC needs axle_offset_m > 0 (B = -d b / I), got {params.d}")
-        self.control_period = _real("control_period", control_period, positive=True)
+        self.control_period = real("control_period", control_period, positive=True)
         self.mode = mode
         self.direction = int(direction)
-        self.yaw_rate_radps = _real("yaw_rate_radps", yaw_rate_radps)
+        self.yaw_rate_radps = real("yaw_rate_radps", yaw_rate_radps)
         self.params = params
         self.gains = gains
         self._g = _gain_vector(params, self.friction, gains, self.control_period)
@@ -407,7 +405,7 @@ class LateralTractionObserver:
     def __init__(self, friction, *, params: RobotParams = DEFAULT, gains: ESCGains = ESCGains(),
                  control_period=1e-3):
         self.friction = check_friction(friction)
-        self.control_period = _real("control_period", control_period, positive=True)
+        self.control_period = real("control_period", control_period, positive=True)
         self._g = _gain_vector(params, self.friction, gains, self.control_period)
         self._cs = np.zeros(_NCS)
 
@@ -434,7 +432,7 @@ class LateralTractionObserver:
 
 # ---------------------------------------------------------------------------- fused closed loop
 @njit(cache=True)
-def _run_closed_loop(cs, g, p, x, mode, cmd, vref, n_periods, T, max_substep, every,
+def run_closed_loop(cs, g, p, x, mode, cmd, vref, n_periods, T, max_substep, every,
                      out_states, out_forces, out_tau, out_f3h):
     """Run n_periods control periods of controller + plant; record every `every` periods
     (before the step) into the out arrays; returns the number of records written."""
@@ -449,7 +447,7 @@ def _run_closed_loop(cs, g, p, x, mode, cmd, vref, n_periods, T, max_substep, ev
         cs[_T1P] = tau[0]
         cs[_T2P] = tau[1]
         if every > 0 and k % every == 0 and k_out < out_states.shape[0]:
-            _aux_at(x, tau, p, aux)
+            aux_at(x, tau, p, aux)
             for i in range(8):
                 out_states[k_out, i] = x[i]
             for i in range(3):
@@ -460,7 +458,7 @@ def _run_closed_loop(cs, g, p, x, mode, cmd, vref, n_periods, T, max_substep, ev
             out_tau[k_out, 1] = tau[1]
             out_f3h[k_out] = cs[_F3H]
             k_out += 1
-        _advance(x, tau, p, T, max_substep)
+        advance(x, tau, p, T, max_substep)
     return k_out
 
 
@@ -494,13 +492,13 @@ def run_turn(speed_mps, friction, duration_s, *, mode="esc", direction=1, yaw_ra
     SimRecord
         With ``controller["F3_hat"]`` (observer estimate, N).
     """
-    from .model import SimRecord, SlippingRobot, _as_state
+    from .model import SimRecord, SlippingRobot, as_state
 
-    speed_mps = _real("speed_mps", speed_mps, positive=True)
+    speed_mps = real("speed_mps", speed_mps, positive=True)
     friction = check_friction(friction)
-    duration_s = _real("duration_s", duration_s, positive=True)
-    control_period = _real("control_period", control_period, positive=True)
-    dt_out = _real("dt_out", dt_out, positive=True)
+    duration_s = real("duration_s", duration_s, positive=True)
+    control_period = real("control_period", control_period, positive=True)
+    dt_out = real("dt_out", dt_out, positive=True)
     every = int(round(dt_out / control_period))
     if every < 1 or abs(dt_out / control_period - every) > 1e-6 * max(1.0, every):
         raise ValueError(f"dt_out must be a whole multiple of control_period={control_period}, "
@@ -513,7 +511,7 @@ def run_turn(speed_mps, friction, duration_s, *, mode="esc", direction=1, yaw_ra
                           yaw_rate_radps=yaw_rate_radps, params=params, gains=gains,
                           control_period=control_period)
     x = (robot.initial_state(pose0, speed_mps) if state0 is None
-         else _as_state(state0, "state0").copy())
+         else as_state(state0, "state0").copy())
     n_periods = int(round(duration_s / control_period))
     n_out = (n_periods + every - 1) // every
     st = np.empty((n_out, 8))
@@ -522,7 +520,7 @@ def run_turn(speed_mps, friction, duration_s, *, mode="esc", direction=1, yaw_ra
     f3h = np.empty(n_out)
     mode_id = MODE_ESC if mode == "esc" else MODE_TRACK
     cmd = float(direction) if mode == "esc" else float(yaw_rate_radps)
-    n = _run_closed_loop(ctrl._cs, ctrl._g, robot._p, x, mode_id, cmd, speed_mps, n_periods,
+    n = run_closed_loop(ctrl._cs, ctrl._g, robot._p, x, mode_id, cmd, speed_mps, n_periods,
                          control_period, 1e-3, every, st, fo, ta, f3h)
     t = np.arange(n) * every * control_period
     info = dict(model=repr(robot), friction=robot.friction, control_period_s=control_period,

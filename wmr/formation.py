@@ -60,8 +60,9 @@ import numpy as np
 from numba import njit
 
 from . import model as _model
-from .io_linearization import (_check_design, _real, _rolling_torques, _slip_terms,
-                               _torques_from_force_rates, model_vector)
+from .io_linearization import (check_design, model_vector, rolling_torques, slip_terms,
+                               torques_from_force_rates)
+from .shared import real
 from .model import RollingRobot, SimRecord, SlippingRobot
 
 __all__ = ["FollowerSpec", "BlindFormationGains", "AwareFormationGains", "LPsiFollower",
@@ -79,8 +80,8 @@ class FollowerSpec:
     angle_rad: float
 
     def __post_init__(self):
-        object.__setattr__(self, "distance_m", _real("distance_m", self.distance_m, positive=True))
-        object.__setattr__(self, "angle_rad", _real("angle_rad", self.angle_rad))
+        object.__setattr__(self, "distance_m", real("distance_m", self.distance_m, positive=True))
+        object.__setattr__(self, "angle_rad", real("angle_rad", self.angle_rad))
 
     def offset_in_leader_frame(self):
         """Desired ``r`` in the leader's body axes, m."""
@@ -100,7 +101,7 @@ class BlindFormationGains:
 
     def __post_init__(self):
         for n in ("kpd", "kvd", "kpa", "kva"):
-            object.__setattr__(self, n, _real(n, getattr(self, n), positive=True))
+            object.__setattr__(self, n, real(n, getattr(self, n), positive=True))
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,7 @@ class AwareFormationGains:
 
     def __post_init__(self):
         for n in ("kpd", "kvd", "kid", "kpa", "kva", "kia"):
-            object.__setattr__(self, n, _real(n, getattr(self, n), positive=True))
+            object.__setattr__(self, n, real(n, getattr(self, n), positive=True))
         for p, v, i in (("kpd", "kvd", "kid"), ("kpa", "kva", "kia")):
             if not getattr(self, i) * getattr(self, v) > getattr(self, p):
                 raise ValueError(f"s^3 + {i} s^2 + {v} s + {p} is not Hurwitz: need {i} {v} > {p}")
@@ -127,7 +128,7 @@ class AwareFormationGains:
         """``(s + a)(s^2 + kv s + kp)`` for each output (the seed's construction, a = 100)."""
         if not isinstance(blind, BlindFormationGains):
             raise TypeError(f"blind must be BlindFormationGains, got {type(blind).__name__}")
-        a = _real("a", a, positive=True)
+        a = real("a", a, positive=True)
         return cls(kpd=a * blind.kpd, kvd=a * blind.kvd + blind.kpd, kid=a + blind.kvd,
                    kpa=a * blind.kpa, kva=a * blind.kva + blind.kpa, kia=a + blind.kva)
 
@@ -172,7 +173,7 @@ def _leader_aware(xl, mp, tl1, tl2):
     """Leader Pc position, velocity, acceleration, jerk (world) and omega, omega', omega'' in the
     slipping model, with the leader's applied torques."""
     m, inertia, b, d = mp[0], mp[1], mp[4], mp[5]
-    tm = _slip_terms(xl, mp, 0.0)
+    tm = slip_terms(xl, mp, 0.0)
     c, s = math.cos(xl[2]), math.sin(xl[2])
     v, om = xl[3], xl[5]
     df1 = tm[7] * tl1 + tm[8]
@@ -220,7 +221,7 @@ def _follower_blind(xf, xl, mp, look, ld, psid, tl1, tl2, g):
     bx, by = ax * c + ay * s, -ax * s + ay * c
     dv = bx + rho * om * om
     dw = (by - v * om) / rho
-    t1, t2 = _rolling_torques(xf, mp, dv, dw)
+    t1, t2 = rolling_torques(xf, mp, dv, dw)
     return t1, t2, l, epsi
 
 
@@ -231,7 +232,7 @@ def _follower_aware(xf, xl, mp, mpl, look, ld, psid, tl1, tl2, g):
     kpd, kvd, kid, kpa, kva, kia = g[0], g[1], g[2], g[3], g[4], g[5]
     m, inertia, b, d = mp[0], mp[1], mp[4], mp[5]
     rho = d + look
-    tm = _slip_terms(xf, mp, look)
+    tm = slip_terms(xf, mp, look)
     c, s = math.cos(xf[2]), math.sin(xf[2])
     v, om = xf[3], xf[5]
     pfx, pfy = xf[0] + rho * c, xf[1] + rho * s
@@ -269,7 +270,7 @@ def _follower_aware(xf, xl, mp, mpl, look, ld, psid, tl1, tl2, g):
     jbx, jby = jx * c + jy * s, -jx * s + jy * c
     ds = m * (jbx - tm[11])
     ddiff = (jby - tm[12]) * inertia / (look * b)
-    t1, t2 = _torques_from_force_rates(tm, mp, look, ds, ddiff)
+    t1, t2 = torques_from_force_rates(tm, mp, look, ds, ddiff)
     return t1, t2, l, epsi
 
 
@@ -299,7 +300,7 @@ class LPsiFollower:
 
     def __init__(self, model, spec: FollowerSpec, *, design: str = "slip_aware", gains=None,
                  look_ahead_m: float = 0.8, leader_model=None):
-        _check_design(design, model)
+        check_design(design, model)
         if not isinstance(spec, FollowerSpec):
             raise TypeError(f"spec must be a FollowerSpec, got {type(spec).__name__}")
         if gains is None:
@@ -309,9 +310,9 @@ class LPsiFollower:
             raise TypeError(f"gains for design {design!r} must be {want.__name__}, "
                             f"got {type(gains).__name__}")
         leader_model = model if leader_model is None else leader_model
-        _check_design(design, leader_model)
+        check_design(design, leader_model)
         self.model, self.spec, self.design, self.gains = model, spec, design, gains
-        self.look_ahead_m = _real("look_ahead_m", look_ahead_m, positive=True)
+        self.look_ahead_m = real("look_ahead_m", look_ahead_m, positive=True)
         self._mp = model_vector(model)
         self._mpl = model_vector(leader_model)
         if not np.allclose(self._mp[:6], self._mpl[:6]):
@@ -392,7 +393,7 @@ def simulate_formation(leader_model, leader_controller, leader_state0, followers
         if i > 0 and not isinstance(ctl, LPsiFollower):
             raise TypeError(f"follower {i}: controller must be an LPsiFollower, got {ctl!r}")
     for name, val in (("t_end", t_end), ("dt_out", dt_out), ("control_period", control_period)):
-        _real(name, val, positive=True)
+        real(name, val, positive=True)
     every = int(round(dt_out / control_period))
     if every < 1 or abs(dt_out / control_period - every) > 1e-6 * every:
         raise ValueError(f"dt_out must be a whole multiple of control_period={control_period}, "
@@ -400,7 +401,7 @@ def simulate_formation(leader_model, leader_controller, leader_state0, followers
     n_periods = int(round(t_end / control_period))
     n_out = n_periods // every + 1
     nr = len(robots)
-    states = [_model._as_state(x0, f"state0 of robot {i}").copy()
+    states = [_model.as_state(x0, f"state0 of robot {i}").copy()
               for i, (_, _, x0) in enumerate(robots)]
     pvec = [mdl.parameter_vector for mdl, _, _ in robots]
     T = np.empty(n_out)
@@ -437,7 +438,7 @@ def simulate_formation(leader_model, leader_controller, leader_state0, followers
                 S[i, k_out] = states[i]
                 CMD[i, k_out] = cmds[i]
                 APP[i, k_out] = apps[i]
-                _model._aux_at(states[i], apps[i], pvec[i], aux)
+                _model.aux_at(states[i], apps[i], pvec[i], aux)
                 F[i, k_out] = aux[:3]
                 SL[i, k_out] = aux[3:]
                 if callable(getattr(ctl, "outputs", None)):
@@ -447,7 +448,7 @@ def simulate_formation(leader_model, leader_controller, leader_state0, followers
         if k == n_periods:
             break
         for i in range(nr):
-            _model._advance(states[i], apps[i], pvec[i], control_period, max_substep_s)
+            _model.advance(states[i], apps[i], pvec[i], control_period, max_substep_s)
         if not all(np.all(np.isfinite(x)) for x in states):
             status = f"state became non-finite at t={t + control_period:.6g}"
             break

@@ -100,7 +100,8 @@ import numpy as np
 from numba import njit
 
 from .model import RollingRobot, SlippingRobot
-from .traction import _mf_force, _mf_slope
+from .shared import real
+from .traction import mf_force, mf_slope
 
 __all__ = [
     "Line", "Arc", "Path", "straight_path", "circle_path", "l_shape_path",
@@ -114,24 +115,25 @@ DESIGNS = ("slip_aware", "slip_blind")
 """Controller designs: on the slipping robot (relative degree 3) or on the rolling robot (2)."""
 
 # ------------------------------------------------------------------ model vector layout (ours)
-_M, _I, _IW, _R, _B, _D = 0, 1, 2, 3, 4, 5
-_DLAT, _BLAT, _CLAT, _ELAT = 6, 7, 8, 9
-_DLON, _BLON, _CLON, _ELON = 10, 11, 12, 13
-_VEPS, _KFLOOR, _SRPK = 14, 15, 16
-_NMP = 17
-
-
-def _real(name, value, *, positive=False, nonneg=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    if positive and not value > 0.0:
-        raise ValueError(f"{name} must be > 0, got {value}")
-    if nonneg and value < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value}")
-    return value
+# the robot vector's entries 0..14 (wmr.shared), then the two of this model vector
+from .shared import IO_KFLOOR as _KFLOOR  # noqa: E402
+from .shared import IO_SIZE as _NMP  # noqa: E402
+from .shared import IO_SRPK as _SRPK  # noqa: E402
+from .shared import ROBOT_B as _B  # noqa: E402
+from .shared import ROBOT_BLAT as _BLAT  # noqa: E402
+from .shared import ROBOT_BLON as _BLON  # noqa: E402
+from .shared import ROBOT_CLAT as _CLAT  # noqa: E402
+from .shared import ROBOT_CLON as _CLON  # noqa: E402
+from .shared import ROBOT_D as _D  # noqa: E402
+from .shared import ROBOT_DLAT as _DLAT  # noqa: E402
+from .shared import ROBOT_DLON as _DLON  # noqa: E402
+from .shared import ROBOT_ELAT as _ELAT  # noqa: E402
+from .shared import ROBOT_ELON as _ELON  # noqa: E402
+from .shared import ROBOT_I as _I  # noqa: E402
+from .shared import ROBOT_IW as _IW  # noqa: E402
+from .shared import ROBOT_M as _M  # noqa: E402
+from .shared import ROBOT_R as _R  # noqa: E402
+from .shared import ROBOT_VEPS as _VEPS  # noqa: E402
 
 
 def _point(name, value):
@@ -163,7 +165,7 @@ def model_vector(model, slope_floor: float = 0.02) -> np.ndarray:
     if not isinstance(model, (SlippingRobot, RollingRobot)):
         raise TypeError("model must be a SlippingRobot or RollingRobot, got "
                         f"{type(model).__name__}")
-    slope_floor = _real("slope_floor", slope_floor, positive=True)
+    slope_floor = real("slope_floor", slope_floor, positive=True)
     if not slope_floor < 1.0:
         raise ValueError(f"slope_floor must be < 1, got {slope_floor}")
     p = model.params
@@ -204,7 +206,7 @@ class Line:
 
     def __post_init__(self):
         object.__setattr__(self, "start", _point("start", self.start))
-        object.__setattr__(self, "heading_rad", _real("heading_rad", self.heading_rad))
+        object.__setattr__(self, "heading_rad", real("heading_rad", self.heading_rad))
         ln = self.length_m
         if isinstance(ln, bool) or not isinstance(ln, (int, float, np.integer, np.floating)) \
                 or math.isnan(ln) or not ln > 0:
@@ -229,8 +231,8 @@ class Arc:
 
     def __post_init__(self):
         object.__setattr__(self, "center", _point("center", self.center))
-        object.__setattr__(self, "radius_m", _real("radius_m", self.radius_m, positive=True))
-        object.__setattr__(self, "start_angle_rad", _real("start_angle_rad", self.start_angle_rad))
+        object.__setattr__(self, "radius_m", real("radius_m", self.radius_m, positive=True))
+        object.__setattr__(self, "start_angle_rad", real("start_angle_rad", self.start_angle_rad))
         sw = self.sweep_rad
         if isinstance(sw, bool) or not isinstance(sw, (int, float, np.integer, np.floating)) \
                 or math.isnan(sw) or sw == 0:
@@ -331,10 +333,10 @@ class CircleTrajectory:
 
     def __post_init__(self):
         object.__setattr__(self, "center", _point("center", self.center))
-        object.__setattr__(self, "radius_m", _real("radius_m", self.radius_m, positive=True))
+        object.__setattr__(self, "radius_m", real("radius_m", self.radius_m, positive=True))
         object.__setattr__(self, "angular_rate_radps",
-                           _real("angular_rate_radps", self.angular_rate_radps))
-        object.__setattr__(self, "phase_rad", _real("phase_rad", self.phase_rad))
+                           real("angular_rate_radps", self.angular_rate_radps))
+        object.__setattr__(self, "phase_rad", real("phase_rad", self.phase_rad))
 
     def row(self):
         return np.array([1.0, *self.center, self.radius_m, self.angular_rate_radps,
@@ -362,7 +364,7 @@ class SlipBlindGains:
 
     def __post_init__(self):
         for n in ("kp", "kv1", "kv2"):
-            object.__setattr__(self, n, _real(n, getattr(self, n), positive=True))
+            object.__setattr__(self, n, real(n, getattr(self, n), positive=True))
 
 
 @dataclass(frozen=True)
@@ -379,7 +381,7 @@ class SlipAwareGains:
 
     def __post_init__(self):
         for n in ("kp", "kv1", "ki1", "kv2", "ki2"):
-            object.__setattr__(self, n, _real(n, getattr(self, n), positive=True))
+            object.__setattr__(self, n, real(n, getattr(self, n), positive=True))
         if not self.ki1 * self.kv1 > self.kp:
             raise ValueError(f"s^3 + ki1 s^2 + kv1 s + kp is not Hurwitz: need ki1 kv1 > kp, got "
                              f"ki1={self.ki1}, kv1={self.kv1}, kp={self.kp}")
@@ -390,7 +392,7 @@ class SlipAwareGains:
         ``(s + a)(s^2 + kv1 s + kp)`` and ``(s + a)(s + kv2)``."""
         if not isinstance(blind, SlipBlindGains):
             raise TypeError(f"blind must be SlipBlindGains, got {type(blind).__name__}")
-        a = _real("a", a, positive=True)
+        a = real("a", a, positive=True)
         return cls(kp=a * blind.kp, kv1=a * blind.kv1 + blind.kp, ki1=a + blind.kv1,
                    kv2=a * blind.kv2, ki2=a + blind.kv2)
 
@@ -406,9 +408,9 @@ class TrackingGains:
     ki: float = 0.0
 
     def __post_init__(self):
-        object.__setattr__(self, "kp", _real("kp", self.kp, positive=True))
-        object.__setattr__(self, "kv", _real("kv", self.kv, positive=True))
-        object.__setattr__(self, "ki", _real("ki", self.ki, nonneg=True))
+        object.__setattr__(self, "kp", real("kp", self.kp, positive=True))
+        object.__setattr__(self, "kv", real("kv", self.kv, positive=True))
+        object.__setattr__(self, "ki", real("ki", self.ki, nonnegative=True))
 
     def hurwitz(self, design: str) -> bool:
         """Whether the error dynamics of ``design`` are asymptotically stable."""
@@ -494,7 +496,7 @@ def _soft_positive(n, margin):
 
 
 @njit(cache=True)
-def _rolling_torques(x, mp, dv, dw):
+def rolling_torques(x, mp, dv, dw):
     """Torques for which the rolling robot has body accelerations (v', omega') at state x."""
     m, inertia, iw, r, b, d = mp[_M], mp[_I], mp[_IW], mp[_R], mp[_B], mp[_D]
     v, om = x[3], x[5]
@@ -504,7 +506,7 @@ def _rolling_torques(x, mp, dv, dw):
 
 
 @njit(cache=True)
-def _slip_terms(x, mp, look):
+def slip_terms(x, mp, look):
     """State-dependent terms of the slipping robot used by the slip-aware designs.
 
     Returns a tuple:
@@ -526,17 +528,17 @@ def _slip_terms(x, mp, look):
     sr2 = (r * w2 - v2) / n2
     sa = math.atan(eta / n0)
     dlo, blo, clo, elo = mp[_DLON], mp[_BLON], mp[_CLON], mp[_ELON]
-    f1 = _mf_force(sr1, dlo, blo, clo, elo)
-    f2 = _mf_force(sr2, dlo, blo, clo, elo)
-    f3 = -_mf_force(sa, mp[_DLAT], mp[_BLAT], mp[_CLAT], mp[_ELAT])
+    f1 = mf_force(sr1, dlo, blo, clo, elo)
+    f2 = mf_force(sr2, dlo, blo, clo, elo)
+    f3 = -mf_force(sa, mp[_DLAT], mp[_BLAT], mp[_CLAT], mp[_ELAT])
     kmin = mp[_KFLOOR] * dlo * blo * clo
-    k1 = _mf_slope(sr1, dlo, blo, clo, elo)
-    k2 = _mf_slope(sr2, dlo, blo, clo, elo)
+    k1 = mf_slope(sr1, dlo, blo, clo, elo)
+    k2 = mf_slope(sr2, dlo, blo, clo, elo)
     if abs(k1) < kmin:
         k1 = kmin if k1 >= 0.0 else -kmin
     if abs(k2) < kmin:
         k2 = kmin if k2 >= 0.0 else -kmin
-    klat = _mf_slope(sa, mp[_DLAT], mp[_BLAT], mp[_CLAT], mp[_ELAT])
+    klat = mf_slope(sa, mp[_DLAT], mp[_BLAT], mp[_CLAT], mp[_ELAT])
     s_ = f1 + f2
     dd = f1 - f2
     dom = (dd * b - f3 * d) / inertia
@@ -576,7 +578,7 @@ def _wheel_guard(tau, f, g, hh, sr, mp):
 
 
 @njit(cache=True)
-def _torques_from_force_rates(terms, mp, look, ds, ddiff):
+def torques_from_force_rates(terms, mp, look, ds, ddiff):
     """Wheel torques giving S' = ds and D' = ddiff (the slip-aware inversion of (2.7)), guarded."""
     df1 = 0.5 * (ds + ddiff)
     df2 = 0.5 * (ds - ddiff)
@@ -607,7 +609,7 @@ def _blind_path_kernel(x, mp, table, k, look, vd, kp, kv1, kv2, margin):
     # h'' = g2[p',p'] + nbx (v' - rho om^2) + nby (rho om' + v om)
     q = (ddh - g2aa - nbx * (dv - rho * om * om)) / _soft_positive(nby, margin)
     dw = (q - v * om) / rho
-    t1, t2 = _rolling_torques(x, mp, dv, dw)
+    t1, t2 = rolling_torques(x, mp, dv, dw)
     return t1, t2, k, h, dh, dv, dw
 
 
@@ -616,7 +618,7 @@ def _aware_path_kernel(x, mp, table, k, look, vd, gains, margin):
     """Slip-aware path following: returns (tau1, tau2, k, h1, h1', h1'')."""
     m, inertia, b, d = mp[_M], mp[_I], mp[_B], mp[_D]
     kp, kv1, ki1, kv2, ki2 = gains[0], gains[1], gains[2], gains[3], gains[4]
-    tm = _slip_terms(x, mp, look)
+    tm = slip_terms(x, mp, look)
     c, s = math.cos(x[2]), math.sin(x[2])
     v, om = x[3], x[5]
     vy = tm[4]
@@ -642,7 +644,7 @@ def _aware_path_kernel(x, mp, table, k, look, vd, gains, margin):
     dddh = -ki1 * ddh - kv1 * dh - kp * h
     pby = (dddh - g3 - 3.0 * g2ab - nbx * pbx) / _soft_positive(nby, margin)
     ddiff = (pby - tm[12]) * inertia / (look * b)
-    t1, t2 = _torques_from_force_rates(tm, mp, look, ds, ddiff)
+    t1, t2 = torques_from_force_rates(tm, mp, look, ds, ddiff)
     return t1, t2, k, h, dh, ddh
 
 
@@ -662,7 +664,7 @@ def _blind_track_kernel(x, mp, traj, t, look, kp, kv):
     bx, by = ax * c + ay * s, -ax * s + ay * c
     dv = bx + rho * om * om
     dw = (by - v * om) / rho
-    t1, t2 = _rolling_torques(x, mp, dv, dw)
+    t1, t2 = rolling_torques(x, mp, dv, dw)
     return t1, t2, ex, ey
 
 
@@ -670,7 +672,7 @@ def _blind_track_kernel(x, mp, traj, t, look, kp, kv):
 def _aware_track_kernel(x, mp, traj, t, look, kp, kv, ki):
     """Slip-aware position tracking: returns (tau1, tau2, ex, ey)."""
     m, inertia, b, d = mp[_M], mp[_I], mp[_B], mp[_D]
-    tm = _slip_terms(x, mp, look)
+    tm = slip_terms(x, mp, look)
     c, s = math.cos(x[2]), math.sin(x[2])
     v, om = x[3], x[5]
     rho = d + look
@@ -686,12 +688,12 @@ def _aware_track_kernel(x, mp, traj, t, look, kp, kv, ki):
     jbx, jby = jx * c + jy * s, -jx * s + jy * c
     ds = m * (jbx - tm[11])
     ddiff = (jby - tm[12]) * inertia / (look * b)
-    t1, t2 = _torques_from_force_rates(tm, mp, look, ds, ddiff)
+    t1, t2 = torques_from_force_rates(tm, mp, look, ds, ddiff)
     return t1, t2, ex, ey
 
 
 # ------------------------------------------------------------------ controllers
-def _check_design(design, model):
+def check_design(design, model):
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {DESIGNS}, got {design!r}")
     if not isinstance(model, (SlippingRobot, RollingRobot)):
@@ -757,13 +759,13 @@ class PathFollower(_StatefulController):
     def __init__(self, model, path: Path, speed_mps: float, *, design: str = "slip_aware",
                  gains=None, look_ahead_m: float = 0.8, singular_margin: float = 0.2):
         super().__init__()
-        _check_design(design, model)
+        check_design(design, model)
         if not isinstance(path, Path):
             raise TypeError(f"path must be a Path, got {type(path).__name__}")
         self.model, self.path, self.design = model, path, design
-        self.speed_mps = _real("speed_mps", speed_mps)
-        self.look_ahead_m = _real("look_ahead_m", look_ahead_m, positive=True)
-        self.singular_margin = _real("singular_margin", singular_margin, positive=True)
+        self.speed_mps = real("speed_mps", speed_mps)
+        self.look_ahead_m = real("look_ahead_m", look_ahead_m, positive=True)
+        self.singular_margin = real("singular_margin", singular_margin, positive=True)
         if gains is None:
             gains = SlipBlindGains() if design == "slip_blind" else \
                 SlipAwareGains.matching(SlipBlindGains(), 50.0)
@@ -819,7 +821,7 @@ class PositionTracker(_StatefulController):
     def __init__(self, model, trajectory, gains: TrackingGains, *, design: str = "slip_aware",
                  look_ahead_m: float = 0.8):
         super().__init__()
-        _check_design(design, model)
+        check_design(design, model)
         if not isinstance(trajectory, (LineTrajectory, CircleTrajectory)):
             raise TypeError(f"trajectory must be a LineTrajectory or CircleTrajectory, got "
                             f"{type(trajectory).__name__}")
@@ -829,7 +831,7 @@ class PositionTracker(_StatefulController):
             raise ValueError(f"gains {gains} do not give stable error dynamics for design "
                              f"{design!r} (need ki > 0 and ki kv > kp)")
         self.model, self.trajectory, self.gains, self.design = model, trajectory, gains, design
-        self.look_ahead_m = _real("look_ahead_m", look_ahead_m, positive=True)
+        self.look_ahead_m = real("look_ahead_m", look_ahead_m, positive=True)
         self._mp = model_vector(model)
         self._row = trajectory.row()
 

@@ -77,7 +77,7 @@ from numba import njit
 
 from .params import DEFAULT, RobotParams
 from .traction import (LATERAL, LINEAR_ALPHA, LINEAR_BETA, LONGITUDINAL, MagicFormula,
-                       _mf_force, check_friction)
+                       check_friction, mf_force)
 
 __all__ = ["STATE_NAMES", "SlippingRobot", "RollingRobot", "SimRecord", "simulate",
            "center_of_mass", "wheel_speeds_from_body"]
@@ -85,12 +85,28 @@ __all__ = ["STATE_NAMES", "SlippingRobot", "RollingRobot", "SimRecord", "simulat
 STATE_NAMES = ("x", "y", "phi", "v", "eta_dot", "omega", "wheel_speed_1", "wheel_speed_2")
 """Names of the 8 state components (see the module docstring)."""
 
-# ------------------------------------------------------------------ parameter vector layout
-_M, _I, _IW, _R, _B, _D = 0, 1, 2, 3, 4, 5
-_DLAT, _BLAT, _CLAT, _ELAT = 6, 7, 8, 9
-_DLON, _BLON, _CLON, _ELON = 10, 11, 12, 13
-_VEPS, _KIND, _TRAC, _ALPHA, _BETA, _TLIM = 14, 15, 16, 17, 18, 19
-_NPAR = 20
+# ------------------------------------------------------------------ parameter vector layout (wmr.shared)
+from .shared import ROBOT_ALPHA as _ALPHA  # noqa: E402
+from .shared import ROBOT_B as _B  # noqa: E402
+from .shared import ROBOT_BETA as _BETA  # noqa: E402
+from .shared import ROBOT_BLAT as _BLAT  # noqa: E402
+from .shared import ROBOT_BLON as _BLON  # noqa: E402
+from .shared import ROBOT_CLAT as _CLAT  # noqa: E402
+from .shared import ROBOT_CLON as _CLON  # noqa: E402
+from .shared import ROBOT_D as _D  # noqa: E402
+from .shared import ROBOT_DLAT as _DLAT  # noqa: E402
+from .shared import ROBOT_DLON as _DLON  # noqa: E402
+from .shared import ROBOT_ELAT as _ELAT  # noqa: E402
+from .shared import ROBOT_ELON as _ELON  # noqa: E402
+from .shared import ROBOT_I as _I  # noqa: E402
+from .shared import ROBOT_IW as _IW  # noqa: E402
+from .shared import ROBOT_KIND as _KIND  # noqa: E402
+from .shared import ROBOT_M as _M  # noqa: E402
+from .shared import ROBOT_R as _R  # noqa: E402
+from .shared import ROBOT_SIZE as _NPAR  # noqa: E402
+from .shared import ROBOT_TLIM as _TLIM  # noqa: E402
+from .shared import ROBOT_TRAC as _TRAC  # noqa: E402
+from .shared import ROBOT_VEPS as _VEPS  # noqa: E402
 # model kinds
 _SLIP_TORQUE, _SLIP_SPEED, _ROLL_TORQUE, _ROLL_SPEED = 0, 1, 2, 3
 
@@ -117,9 +133,9 @@ def _eval(x, u, p, dx, aux):
         sr2 = (r * w2 - v2) / den2
         sa = math.atan(eta / den)
         if p[_TRAC] == 0.0:
-            f1 = _mf_force(sr1, p[_DLON], p[_BLON], p[_CLON], p[_ELON])
-            f2 = _mf_force(sr2, p[_DLON], p[_BLON], p[_CLON], p[_ELON])
-            f3 = -_mf_force(sa, p[_DLAT], p[_BLAT], p[_CLAT], p[_ELAT])
+            f1 = mf_force(sr1, p[_DLON], p[_BLON], p[_CLON], p[_ELON])
+            f2 = mf_force(sr2, p[_DLON], p[_BLON], p[_CLON], p[_ELON])
+            f3 = -mf_force(sa, p[_DLAT], p[_BLAT], p[_CLAT], p[_ELAT])
         else:
             f1 = p[_ALPHA] * sr1
             f2 = p[_ALPHA] * sr2
@@ -214,7 +230,7 @@ def _fastest_rate(x, p):
 
 
 @njit(cache=True)
-def _advance(x, u, p, dt, max_substep):
+def advance(x, u, p, dt, max_substep):
     """Advance x in place by dt with inputs u held; RK4 with adaptive substep count."""
     _hold_inputs(x, u, p)
     lam = _fastest_rate(x, p)
@@ -247,13 +263,13 @@ def _advance(x, u, p, dt, max_substep):
 
 
 @njit(cache=True)
-def _aux_at(x, u, p, aux):
+def aux_at(x, u, p, aux):
     dx = np.empty(8)
     _eval(x, u, p, dx, aux)
 
 
 # ------------------------------------------------------------------ helpers
-def _as_state(state, name="state"):
+def as_state(state, name="state"):
     try:
         a = np.array(state, dtype=float).reshape(-1)
     except (TypeError, ValueError):
@@ -266,7 +282,7 @@ def _as_state(state, name="state"):
     return a
 
 
-def _as_pose(pose, name="pose"):
+def as_pose(pose, name="pose"):
     try:
         a = np.array(pose, dtype=float).reshape(-1)
     except (TypeError, ValueError):
@@ -324,14 +340,14 @@ class _ModelBase:
 
     def initial_state(self, pose=(0.0, 0.0, 0.0), speed_mps=0.0, yaw_rate_radps=0.0):
         """State rolling without slip at the given pose (x, y, heading), forward speed and yaw rate."""
-        pose = _as_pose(pose)
+        pose = as_pose(pose)
         w1, w2 = wheel_speeds_from_body(float(speed_mps), float(yaw_rate_radps), self.params)
         return np.array([pose[0], pose[1], pose[2], float(speed_mps), 0.0,
                          float(yaw_rate_radps), w1, w2])
 
     def rhs(self, state, inputs) -> np.ndarray:
         """State derivative (8,) for the state and the (unsaturated) inputs, SI units."""
-        x = _as_state(state)
+        x = as_state(state)
         u = np.asarray(inputs, dtype=float).reshape(2)
         x = x.copy()
         _hold_inputs(x, u, self._p)
@@ -342,11 +358,11 @@ class _ModelBase:
 
     def outputs(self, state, inputs) -> dict:
         """Forces F1, F2, F3 (N) and slips sr1, sr2 (-), sa (rad) at the state."""
-        x = _as_state(state).copy()
+        x = as_state(state).copy()
         u = np.asarray(inputs, dtype=float).reshape(2)
         _hold_inputs(x, u, self._p)
         aux = np.empty(6)
-        _aux_at(x, u, self._p, aux)
+        aux_at(x, u, self._p, aux)
         return dict(zip(("F1", "F2", "F3", "sr1", "sr2", "sa"), map(float, aux)))
 
     def __repr__(self):
@@ -584,7 +600,7 @@ def simulate(model, controller, state0, t_end, dt_out=0.01, *, control_period=1e
         raise TypeError(f"model must be a SlippingRobot or RollingRobot, got {type(model).__name__}")
     if not callable(controller):
         raise TypeError(f"controller must be callable (t, state) -> (u1, u2), got {controller!r}")
-    x = _as_state(state0, "state0")
+    x = as_state(state0, "state0")
     for name, val in (("t_end", t_end), ("dt_out", dt_out), ("control_period", control_period),
                       ("max_substep_s", max_substep_s), ("t0", t0)):
         if isinstance(val, bool) or not isinstance(val, (int, float, np.integer, np.floating)) \
@@ -646,7 +662,7 @@ def simulate(model, controller, state0, t_end, dt_out=0.01, *, control_period=1e
         APP[k] = app
         xx = x.copy()
         _hold_inputs(xx, app, p)
-        _aux_at(xx, app, p, aux)
+        aux_at(xx, app, p, aux)
         F[k] = aux[:3]
         SL[k] = aux[3:]
         if has_outputs:
@@ -681,7 +697,7 @@ def simulate(model, controller, state0, t_end, dt_out=0.01, *, control_period=1e
         if k == n_periods:
             break
         if method == "rk4":
-            nsub = _advance(x, ua, p, control_period, max_substep_s)
+            nsub = advance(x, ua, p, control_period, max_substep_s)
         else:
             _hold_inputs(x, ua, p)
             sol = solve_ivp(fun, (t, t + control_period), x, method=method, rtol=rtol, atol=atol,

@@ -25,10 +25,10 @@ Everything is in SI units: metres, kilograms, seconds, newtons, radians.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 
-import numpy as np
+
+from .shared import real
 
 __all__ = ["RobotParams", "DEFAULT", "GRAVITY_MPS2"]
 
@@ -37,12 +37,7 @@ GRAVITY_MPS2 = 9.81
 
 
 def _check_real(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value}")
-    return value
+    return real(name, value)
 
 
 @dataclass(frozen=True)

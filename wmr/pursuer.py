@@ -29,8 +29,10 @@ import math
 import numpy as np
 
 from .equivalent import min_turn_radius_formula
-from .esc import _INTE, MODE_ESC, MODE_TRACK, ESCGains, TurnController, _real, _run_closed_loop
-from .model import SlippingRobot, _as_pose
+from .esc import MODE_ESC, MODE_TRACK, ESCGains, TurnController, run_closed_loop
+from .model import SlippingRobot, as_pose
+from .shared import ESC_STATE_INTE as _INTE
+from .shared import real
 from .params import DEFAULT, RobotParams
 from .traction import check_friction
 
@@ -86,13 +88,13 @@ class SlippingPursuer:
 
     def __init__(self, speed_mps, friction, mode="esc", params: RobotParams = DEFAULT,
                  gains: ESCGains = ESCGains(), control_period=1e-3):
-        self.speed = _real("speed_mps", speed_mps, positive=True)
+        self.speed = real("speed_mps", speed_mps, positive=True)
         self.friction = check_friction(friction)
         if mode not in ("esc", "track"):
             raise ValueError(f"mode must be 'esc' or 'track', got {mode!r}")
         self.mode = mode
         self.params = params
-        self.control_period = _real("control_period", control_period, positive=True)
+        self.control_period = real("control_period", control_period, positive=True)
         self.robot = SlippingRobot(params, self.friction)
         self.radius_m = min_turn_radius_formula(self.speed, self.friction, params)
         self.max_turn_rate = self.speed / self.radius_m
@@ -109,7 +111,7 @@ class SlippingPursuer:
 
     def reset(self, pose) -> None:
         """Place the robot at world pose (x, y, heading), rolling straight at its speed."""
-        self.state = self.robot.initial_state(_as_pose(pose), self.speed)
+        self.state = self.robot.initial_state(as_pose(pose), self.speed)
         self._ctrl.reset()
         self.time = 0.0
         self._carry = 0.0
@@ -149,6 +151,6 @@ class SlippingPursuer:
             self._esc_dir = 0
             mode_id = MODE_TRACK
             value = 0.0 if self.mode == "esc" else cmd * self.max_turn_rate
-        _run_closed_loop(c._cs, c._g, self.robot._p, self.state, mode_id, value, self.speed, n,
+        run_closed_loop(c._cs, c._g, self.robot._p, self.state, mode_id, value, self.speed, n,
                          self.control_period, 1e-3, 0, _EMPTYS, _EMPTYF, _EMPTYT, _EMPTY1)
         self.time += n * self.control_period

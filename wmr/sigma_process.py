@@ -87,7 +87,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .io_linearization import _real
+from .shared import real
 from .model import SlippingRobot
 
 __all__ = ["SigmaProcessController", "GAINS", "VARIANTS", "z_coordinates", "start_condition",
@@ -100,9 +100,23 @@ GAINS = dict(K=0.5, L=0.5, k1=0.044, l1=1.0, l2=2.0)
 """The seed's gains (section 3.1.2)."""
 
 # parameter vector layout
-_M, _I, _R, _B, _D, _AL, _BE, _EPS = 0, 1, 2, 3, 4, 5, 6, 7
-_K, _L, _K1, _L1, _L2, _KPRE, _PHIS, _X3OFF = 8, 9, 10, 11, 12, 13, 14, 15
-_NP = 16
+from .shared import SIGMA_AL as _AL  # noqa: E402
+from .shared import SIGMA_B as _B  # noqa: E402
+from .shared import SIGMA_BE as _BE  # noqa: E402
+from .shared import SIGMA_D as _D  # noqa: E402
+from .shared import SIGMA_EPS as _EPS  # noqa: E402
+from .shared import SIGMA_I as _I  # noqa: E402
+from .shared import SIGMA_K as _K  # noqa: E402
+from .shared import SIGMA_K1 as _K1  # noqa: E402
+from .shared import SIGMA_KPRE as _KPRE  # noqa: E402
+from .shared import SIGMA_L as _L  # noqa: E402
+from .shared import SIGMA_L1 as _L1  # noqa: E402
+from .shared import SIGMA_L2 as _L2  # noqa: E402
+from .shared import SIGMA_M as _M  # noqa: E402
+from .shared import SIGMA_PHIS as _PHIS  # noqa: E402
+from .shared import SIGMA_R as _R  # noqa: E402
+from .shared import SIGMA_SIZE as _NP  # noqa: E402
+from .shared import SIGMA_X3OFF as _X3OFF  # noqa: E402
 
 
 def sigma_model(params=None, *, alpha=20.0, beta=-12.0):
@@ -213,17 +227,17 @@ class SigmaProcessController:
         if model.input != "wheel_speed" or model.traction != "linear":
             raise ValueError(f"model must have input='wheel_speed' and traction='linear', got "
                              f"input={model.input!r}, traction={model.traction!r}")
-        K, L, k1 = (_real(n, v, positive=True) for n, v in (("K", K), ("L", L), ("k1", k1)))
-        l1, l2 = _real("l1", l1, positive=True), _real("l2", l2, positive=True)
+        K, L, k1 = (real(n, v, positive=True) for n, v in (("K", K), ("L", L), ("k1", k1)))
+        l1, l2 = real("l1", l1, positive=True), real("l2", l2, positive=True)
         if not K > k1:
             raise ValueError(f"K must be > k1 = {k1}, got {K}")
         if not l2 > l1:
             raise ValueError(f"l2 must be > l1 = {l1}, got {l2}")
-        phi_start_rad = _real("phi_start_rad", phi_start_rad)
+        phi_start_rad = real("phi_start_rad", phi_start_rad)
         if phi_start_rad == 0.0:
             raise ValueError("phi_start_rad must be nonzero (the sigma-process needs z3 != 0)")
-        k_pre = _real("k_pre", k_pre, positive=True)
-        switch_tol = _real("switch_tol", switch_tol, positive=True)
+        k_pre = real("k_pre", k_pre, positive=True)
+        switch_tol = real("switch_tol", switch_tol, positive=True)
         if not switch_tol < 1.0:
             raise ValueError(f"switch_tol must be < 1, got {switch_tol}")
         if variant not in VARIANTS:

@@ -49,7 +49,7 @@ longitudinal slip velocity ``r theta' - v_i`` and ``|rho'|`` the speed of the wh
 speed in the denominator is regularised as ``sqrt(rho'^2 + v_eps^2)``.
 
 All public functions accept scalars or numpy arrays (broadcast) and return a float for scalar input.
-Jitted scalar kernels (``_mf_force``, ``_mf_slope``) are used by the model's integrator.
+Jitted scalar kernels (``mf_force``, ``mf_slope``) are used by the model's integrator.
 """
 
 from __future__ import annotations
@@ -58,6 +58,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from .shared import real
 from numba import njit
 from scipy.optimize import brentq
 
@@ -76,24 +78,19 @@ LINEAR_BETA = -12.0
 
 def check_friction(mu) -> float:
     """Validate a friction coefficient: a finite real number > 0. Returns it as float."""
-    if isinstance(mu, bool) or not isinstance(mu, (int, float, np.integer, np.floating)):
-        raise TypeError(f"mu must be a real number, got {mu!r}")
-    mu = float(mu)
-    if not (math.isfinite(mu) and mu > 0.0):
-        raise ValueError(f"mu must be > 0 and finite, got {mu}")
-    return mu
+    return real("mu", mu, positive=True)
 
 
 # ----------------------------------------------------------------------------- kernels
 @njit(cache=True)
-def _mf_force(s, d, b, c, e):
+def mf_force(s, d, b, c, e):
     """Magic formula D sin(C atan(B s - E (B s - atan(B s)))), scalar."""
     x = b * s
     return d * math.sin(c * math.atan(x - e * (x - math.atan(x))))
 
 
 @njit(cache=True)
-def _mf_slope(s, d, b, c, e):
+def mf_slope(s, d, b, c, e):
     """dF/dS of the Magic formula, scalar (the slip-derivative factor of (2.7))."""
     x = b * s
     phi = x - e * (x - math.atan(x))
@@ -225,7 +222,7 @@ class MagicFormula:
         """Force F(S) at friction mu, N. ``slip`` scalar or array."""
         d, b, c, e = self.coefficients(mu)
         if type(slip) is float or type(slip) is int:      # scalar fast path (jitted kernel)
-            return _mf_force(float(slip), d, b, c, e)
+            return mf_force(float(slip), d, b, c, e)
         s = _asarray(slip, self.slip_name)
         return _out(_mf_force_np(s, d, b, c, e))
 
@@ -233,7 +230,7 @@ class MagicFormula:
         """Derivative dF/dS at friction mu, N per unit slip. ``slip`` scalar or array."""
         d, b, c, e = self.coefficients(mu)
         if type(slip) is float or type(slip) is int:
-            return _mf_slope(float(slip), d, b, c, e)
+            return mf_slope(float(slip), d, b, c, e)
         s = _asarray(slip, self.slip_name)
         return _out(_mf_slope_np(s, d, b, c, e))
 
