@@ -88,6 +88,7 @@ def disc2d(work):
 # --------------------------------------------------------------------------- run
 
 
+@pytest.mark.slow
 def test_run_writes_every_file_and_validates(run_small):
     out, text = run_small
     for name in ("result.npz", "set.stl", "set.png", "validation-kinematic.png", "validation.json"):

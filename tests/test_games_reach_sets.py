@@ -13,6 +13,9 @@ from games.homicidal_chauffeur import isaacs_capture_region, polygon_area, whole
 from games.presets import hc_sweep, reach_along, solve_preset, subcell_volume
 from games.two_cars import frame_agreement
 
+#: whole presets solved and played: heavy (deselect with -m 'not slow')
+pytestmark = pytest.mark.slow
+
 
 def air3d_shape(n):
     """ToolboxLS's 51 x 40 x 50 Air3D grid scaled to ``n`` points along x."""

@@ -129,3 +129,60 @@ def test_bad_arguments_refused(disk2, tube3, tmp_path):
     with pytest.raises(ValueError, match="1 to 9"):
         hp.plot_slices(tube3, tmp_path / "set.png", slices=list(range(10)))
     assert os.listdir(tmp_path) == []
+
+
+def _figures(monkeypatch):
+    """Keep every Figure the plotting module saves, to inspect its axes."""
+    figures = []
+    save = hp._save
+
+    def keep(fig, path, dpi):
+        figures.append(fig)
+        return save(fig, path, dpi)
+
+    monkeypatch.setattr(hp, "_save", keep)
+    return figures
+
+
+def _red_at(fig, ax, xy, size=0.15):
+    """Share of red (set) pixels around data point ``xy`` of ``ax`` in the drawn figure."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    img = np.asarray(canvas.buffer_rgba())[..., :3] / 255.0
+    height = img.shape[0]
+    hits = []
+    for dx in (-size, 0.0, size):
+        for dy in (-size, 0.0, size):
+            col, row = ax.transData.transform((xy[0] + dx, xy[1] + dy))
+            r, g, b = img[int(round(height - row)), int(round(col))]
+            hits.append(r - g > 0.2 and r - b > 0.2)
+    return float(np.mean(hits))
+
+
+def test_3d_slices_are_taken_at_the_asked_angles(tube3, tmp_path, monkeypatch):
+    """Each slice shows the disk where it lies at that angle (centre 1.5 (cos psi, sin psi)),
+    nothing at the opposite point, on the whole domain, with the angle in its title."""
+    figures = _figures(monkeypatch)
+    slices = [0.0, math.pi / 2, math.pi, 1.5 * math.pi]
+    hp.plot_slices(tube3, tmp_path / "s.png", slices=slices, surface=False)
+    fig = figures[-1]
+    axes = [ax for ax in fig.axes if ax.get_title().startswith("psi")]
+    assert [ax.get_title() for ax in axes] == ["psi = 0 rad", "psi = π/2 rad", "psi = π rad", "psi = 3π/2 rad"]
+    for ax, at in zip(axes, slices):
+        assert ax.get_xlim() == pytest.approx((-3.0, 3.0)) and ax.get_ylim() == pytest.approx((-3.0, 3.0))
+        centre = (1.5 * math.cos(at), 1.5 * math.sin(at))
+        assert _red_at(fig, ax, centre) > 0.8
+        assert _red_at(fig, ax, (-centre[0], -centre[1])) == 0.0
+
+
+def test_2d_figure_puts_the_set_where_it_is(disk2, tmp_path, monkeypatch):
+    figures = _figures(monkeypatch)
+    hp.plot_result(disk2, tmp_path / "set.png")
+    fig = figures[-1]
+    (ax,) = fig.axes
+    assert ax.get_xlim() == pytest.approx((-1.0, 1.0)) and ax.get_ylim() == pytest.approx((-1.0, 1.0))
+    assert _red_at(fig, ax, (0.3, 0.0), size=0.1) == 1.0          # the disk of radius 0.4 at (0.3, 0)
+    assert _red_at(fig, ax, (-0.5, 0.0), size=0.1) == 0.0
+    assert _red_at(fig, ax, (0.3, 0.6), size=0.1) == 0.0
