@@ -299,27 +299,11 @@ class HomicidalChauffeur(Game):
         """``g = v2 / v1``."""
         return self.v2 / self.v1
 
-    @property
-    def pursuer_speed(self) -> float:
-        return self.v1
-
-    @property
-    def evader_speed(self) -> float:
-        return self.v2
-
-    @property
-    def pursuer_turn_rate(self) -> float:
-        """Pursuer's turn-rate bound ``v1 / R`` (rad/s)."""
-        return self.v1 / self.R
-
-    @property
-    def evader_turn_rate(self) -> float:
-        """The evader picks its direction freely: ``inf``."""
-        return math.inf
-
-    @property
-    def capture_radius(self) -> float:
-        return self.l
+    pursuer_speed = property(lambda self: self.v1, doc="Pursuer speed v1 (m/s).")
+    evader_speed = property(lambda self: self.v2, doc="Evader speed v2 (m/s).")
+    pursuer_turn_rate = property(lambda self: self.v1 / self.R, doc="Pursuer's turn-rate bound v1 / R (rad/s).")
+    evader_turn_rate = property(lambda self: math.inf, doc="The evader picks its direction freely: inf.")
+    capture_radius = property(lambda self: self.l, doc="Capture radius l (m).")
 
     @classmethod
     def pursuer_overrides(cls, speed, turn_rate) -> dict:

@@ -226,25 +226,11 @@ class TwoCars(Game):
         """Evader's minimum turning radius (m)."""
         return self.v2 / self.w2_max if self.w2_max > 0 else math.inf
 
-    @property
-    def pursuer_speed(self) -> float:
-        return self.v1
-
-    @property
-    def evader_speed(self) -> float:
-        return self.v2
-
-    @property
-    def pursuer_turn_rate(self) -> float:
-        return self.w1_max
-
-    @property
-    def evader_turn_rate(self) -> float:
-        return self.w2_max
-
-    @property
-    def capture_radius(self) -> float:
-        return self.l
+    pursuer_speed = property(lambda self: self.v1, doc="Pursuer speed v1 (m/s).")
+    evader_speed = property(lambda self: self.v2, doc="Evader speed v2 (m/s).")
+    pursuer_turn_rate = property(lambda self: self.w1_max, doc="Pursuer turn-rate bound w1_max (rad/s).")
+    evader_turn_rate = property(lambda self: self.w2_max, doc="Evader turn-rate bound w2_max (rad/s).")
+    capture_radius = property(lambda self: self.l, doc="Capture radius l (m).")
 
     @classmethod
     def pursuer_overrides(cls, speed, turn_rate) -> dict:

@@ -99,7 +99,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .model import RollingRobot, SlippingRobot
+from .model import RollingRobot, SlippingRobot, slip_ratios
 from .shared import real
 from .traction import mf_force, mf_slope
 
@@ -517,16 +517,11 @@ def slip_terms(x, mp, look):
       15 F1, 16 sr1, 17 F2, 18 sr2.
     """
     m, inertia, iw, r, b, d = mp[_M], mp[_I], mp[_IW], mp[_R], mp[_B], mp[_D]
-    eps2 = mp[_VEPS] * mp[_VEPS]
     v, eta, om, w1, w2 = x[3], x[4], x[5], x[6], x[7]
+    sr1, sr2, sa, n1, n2 = slip_ratios(v, eta, om, w1, w2, b, r, mp[_VEPS] * mp[_VEPS])
     v1 = v + b * om
     v2 = v - b * om
-    n1 = math.sqrt(v1 * v1 + eps2)
-    n2 = math.sqrt(v2 * v2 + eps2)
-    n0 = math.sqrt(v * v + eps2)
-    sr1 = (r * w1 - v1) / n1
-    sr2 = (r * w2 - v2) / n2
-    sa = math.atan(eta / n0)
+    n0 = math.sqrt(v * v + mp[_VEPS] * mp[_VEPS])
     dlo, blo, clo, elo = mp[_DLON], mp[_BLON], mp[_CLON], mp[_ELON]
     f1 = mf_force(sr1, dlo, blo, clo, elo)
     f2 = mf_force(sr2, dlo, blo, clo, elo)

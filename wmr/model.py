@@ -112,6 +112,19 @@ _SLIP_TORQUE, _SLIP_SPEED, _ROLL_TORQUE, _ROLL_SPEED = 0, 1, 2, 3
 
 
 @njit(cache=True)
+def slip_ratios(v, eta, om, w1, w2, b, r, eps2):
+    """Regularised slip ratios and slip angle of (2.2): ``(sr1, sr2, sa, n1, n2)`` with the
+    wheel-centre speeds ``v +- b om`` regularised as ``n_i = sqrt(v_i^2 + eps2)`` (shared by
+    the model and the slip-aware controllers)."""
+    v1 = v + b * om
+    v2 = v - b * om
+    n1 = math.sqrt(v1 * v1 + eps2)
+    n2 = math.sqrt(v2 * v2 + eps2)
+    n0 = math.sqrt(v * v + eps2)
+    return (r * w1 - v1) / n1, (r * w2 - v2) / n2, math.atan(eta / n0), n1, n2
+
+
+@njit(cache=True)
 def _eval(x, u, p, dx, aux):
     """Fill dx (8) with the state derivative and aux (6) with F1, F2, F3, sr1, sr2, sa."""
     kind = int(p[_KIND])
@@ -123,15 +136,7 @@ def _eval(x, u, p, dx, aux):
     dx[1] = v * s + eta * c
     dx[2] = om
     if kind <= _SLIP_SPEED:
-        eps2 = p[_VEPS] * p[_VEPS]
-        v1 = v + b * om
-        v2 = v - b * om
-        den1 = math.sqrt(v1 * v1 + eps2)
-        den2 = math.sqrt(v2 * v2 + eps2)
-        den = math.sqrt(v * v + eps2)
-        sr1 = (r * w1 - v1) / den1
-        sr2 = (r * w2 - v2) / den2
-        sa = math.atan(eta / den)
+        sr1, sr2, sa, den1, den2 = slip_ratios(v, eta, om, w1, w2, b, r, p[_VEPS] * p[_VEPS])
         if p[_TRAC] == 0.0:
             f1 = mf_force(sr1, p[_DLON], p[_BLON], p[_CLON], p[_ELON])
             f2 = mf_force(sr2, p[_DLON], p[_BLON], p[_CLON], p[_ELON])
