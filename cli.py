@@ -294,6 +294,13 @@ def add_game_options(p, exclude=(), only_game=None, defaults=None):
             g.add_argument(option, dest=name, type=_parameter_type(option, specs), help=text)
 
 
+def _integrator(order: int) -> str:
+    """The time integrator of ``--rk ORDER`` (:data:`hjreach.TIME_INTEGRATORS`)."""
+    import hjreach
+
+    return next(name for name, n in hjreach.TIME_INTEGRATORS.items() if n == order)
+
+
 def _add_numerics(p, horizon_help="time-to-go (s)"):
     import hjreach
 
@@ -302,7 +309,8 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
                    help="LO:HI per axis, e.g. --domain=-6:20,-10:10,0:2pi (use '=' when LO is negative)")
     p.add_argument("--horizon", type=positive("--horizon"), help=horizon_help)
     p.add_argument("--scheme", choices=list(hjreach.SCHEMES), help="spatial scheme")
-    p.add_argument("--rk", type=int, choices=[1, 2, 3], help="TVD Runge-Kutta order")
+    p.add_argument("--rk", type=int, choices=sorted(hjreach.TIME_INTEGRATORS.values()),
+                   help="TVD Runge-Kutta order")
     p.add_argument("--cfl", type=positive("--cfl"), help="CFL number in (0, 1]")
 
 
@@ -387,7 +395,7 @@ def scenario_from_args(args):
     if args.scheme is not None:
         overrides["scheme"] = args.scheme
     if args.rk is not None:
-        overrides["time_integrator"] = f"rk{args.rk}"
+        overrides["time_integrator"] = _integrator(args.rk)
     if getattr(args, "mode", None) is not None:
         overrides["mode"] = args.mode
     if overrides:
@@ -400,7 +408,7 @@ def scenario_from_args(args):
 
 
 def _cmd_solve(args) -> int:
-    from games.scenario import run_scenario
+    from games.scenario import format_solve_summary, run_scenario, solve_summary
     from hjreach.measures import DomainClippingWarning
 
     scenario, model, cfl = scenario_from_args(args)
@@ -425,33 +433,11 @@ def _cmd_solve(args) -> int:
         if issubclass(w.category, DomainClippingWarning):
             print(f"{PROG}: warning: {w.message}", file=sys.stderr)
     path = result.save(out)
-    meta = result.metadata
-    summary = {
-        "preset": scenario.name, "game": scenario.game, "parameters": meta["parameters"],
-        "pursuer_model": model,
-        "grid": list(scenario.shape), "lo": list(scenario.lo), "hi": list(scenario.hi),
-        "horizon_s": scenario.horizon, "mode": scenario.mode, "scheme": settings.scheme,
-        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
-        "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
-        "volume": result.volume(), "boundary_touch": meta["boundary_touch"], "out": str(path),
-    }
+    summary = solve_summary(scenario, settings, result, model, path)
     if args.json:
         _print_json(summary)
-        return 0
-    params = ", ".join(f"{k}={_fmt(v)}" for k, v in meta["parameters"].items())
-    touch = ", ".join(f"{t['name']} {t['side']}" for t in meta["boundary_touch"]) or "none"
-    print(f"{scenario.name}: {scenario.game} ({params})")
-    if model is not None:
-        print(f"  pursuer: slipping robot at {model['speed_mps']:g} m/s on mu = {model['friction']:g} -> "
-              f"R = {model['radius_m']:.4g} m, turn bound {model['max_turn_rate_radps']:.4g} rad/s")
-    print(f"  grid {'x'.join(map(str, scenario.shape))} on "
-          f"{' x '.join(f'[{a:g}, {b:g}]' for a, b in zip(scenario.lo, scenario.hi))}, "
-          f"{'tube' if scenario.mode == 'brt' else 'set'} to {scenario.horizon:g} s, "
-          f"{settings.scheme} + {settings.time_integrator}, cfl {settings.cfl:g}")
-    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s)")
-    print(f"  volume of the set: {summary['volume']:.6g}")
-    print(f"  set touches the domain boundary: {touch}")
-    print(f"  wrote {path}")
+    else:
+        print(format_solve_summary(summary))
     return 0
 
 
@@ -539,7 +525,7 @@ def _cmd_run(args) -> int:
     options = dict(speed_mps=args.speed, friction=args.friction, **params,
                    shape=(args.grid[0] if args.grid and len(args.grid) == 1 else args.grid),
                    horizon=args.horizon, scheme=args.scheme,
-                   time_integrator=None if args.rk is None else f"rk{args.rk}")
+                   time_integrator=None if args.rk is None else _integrator(args.rk))
     if args.domain is not None:
         options["lo"], options["hi"] = args.domain
     scenario, model = default_run_scenario(**options)        # validates before any work
@@ -775,7 +761,13 @@ def _add_pursuer(subparsers):
 
 
 def _cmd_pursuer(args) -> int:
-    from wmr.equivalent import equivalent_pursuer, max_lateral_force, min_turn_radius_esc, optimal_lateral_slip
+    from wmr.equivalent import (
+        equivalent_pursuer,
+        format_equivalent,
+        max_lateral_force,
+        min_turn_radius_esc,
+        optimal_lateral_slip,
+    )
 
     try:
         eq = equivalent_pursuer(args.speed, args.friction)
@@ -790,15 +782,7 @@ def _cmd_pursuer(args) -> int:
     if args.json:
         _print_json(data)
         return 0
-    print(f"slipping robot at {eq.speed_mps:g} m/s on friction {eq.friction:g}:")
-    print(f"  peak lateral force {data['max_lateral_force_N']:.4g} N at lateral slip "
-          f"eta_opt = {data['eta_opt_mps']:.4g} m/s")
-    print(f"  equivalent kinematic pursuer: R = {eq.radius_m:.4f} m, turn bound v/R = "
-          f"{eq.max_turn_rate_radps:.4f} rad/s")
-    if args.esc:
-        print(f"  closed-loop ESC sharpest turn: R = {data['radius_esc_m']:.4f} m "
-              f"({100 * (data['radius_esc_m'] / eq.radius_m - 1):+.2f} % of (6.6)), turn bound "
-              f"{data['max_turn_rate_esc_radps']:.4f} rad/s")
+    print(format_equivalent(data))
     return 0
 
 
@@ -819,26 +803,13 @@ def _add_table(subparsers):
 
 
 def _cmd_table(args) -> int:
-    from wmr.equivalent import SEED_TABLE_I, table_one
+    from wmr.equivalent import format_table_one, table_one
 
     rows = table_one(esc=not args.no_esc)
     if args.json:
         _print_json([{k: row[k] for k in TABLE_KEYS} for row in rows])
         return 0
-    seed = {(r["speed_mps"], r["friction"]): r for r in SEED_TABLE_I}
-    head = (f"{'v (m/s)':>7} {'mu':>4} {'max F3 (N)':>10} {'eta_opt (m/s)':>13} {'R (6.6) (m)':>11} "
-            f"{'R ESC (m)':>9} {'ESC/(6.6)':>9} {'printed R':>10}")
-    print(head)
-    print("-" * len(head))
-    for r in rows:
-        s = seed.get((r["speed_mps"], r["friction"]), {})
-        esc = r["radius_esc_m"]
-        ratio = "-" if not math.isfinite(esc) else f"{100 * (esc / r['radius_formula_m'] - 1):+.1f}%"
-        esc_text = "-" if not math.isfinite(esc) else f"{esc:.3f}"
-        print(f"{r['speed_mps']:7g} {r['friction']:4g} {r['max_lateral_force_N']:10.2f} {r['eta_opt_mps']:13.3f} "
-              f"{r['radius_formula_m']:11.3f} {esc_text:>9} {ratio:>9} {s.get('radius_m', math.nan):10g}")
-    print("the dissertation's Table I prints eta_opt = 1.1 m/s at 3 m/s; a constant optimal slip angle gives 0.54 m/s, "
-          "which reproduces its radii 8.8 and 2.9 m")
+    print(format_table_one(rows))
     return 0
 
 

@@ -86,7 +86,9 @@ Methods and properties (abstract unless a default is given):
 The registry
 ------------
 :data:`GAMES` maps names to classes.  :func:`get_game` and :func:`make_game` look games up
-and refuse unknown names and parameters with an :class:`hjreach.InputError`.  Games outside
+and refuse unknown names and parameters with an :class:`hjreach.InputError`.  A game module
+inside this package is imported with the package (``games/__init__.py`` imports every module
+whose class sets ``PARAMETERS``), so a new file is all it takes.  Games outside
 this package are found by importing their module first, or listed for the command line in
 the environment variable ``HJREACH_GAMES`` (module names, comma separated) or as entry
 points of the group ``hjreach.games`` (:func:`load_plugins`).

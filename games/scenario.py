@@ -35,6 +35,8 @@ __all__ = [
     "solve_scenario",
     "solve_preset",
     "run_scenario",
+    "solve_summary",
+    "format_solve_summary",
 ]
 
 #: Keywords of :func:`solve_scenario` that :func:`solve_preset` passes through.
@@ -274,3 +276,43 @@ def run_scenario(scenario: Scenario, *, settings=None, pursuer_model=None, progr
     if pursuer_model is not None:
         result.metadata["pursuer_model"] = dict(pursuer_model)
     return result
+
+
+def solve_summary(scenario: Scenario, settings, result, pursuer_model=None, path=None) -> dict:
+    """JSON-ready summary of a solve (what ``hjreach solve --json`` prints)."""
+    meta = result.metadata
+    return {
+        "preset": scenario.name, "game": scenario.game, "parameters": meta["parameters"],
+        "pursuer_model": pursuer_model,
+        "grid": list(scenario.shape), "lo": list(scenario.lo), "hi": list(scenario.hi),
+        "horizon_s": scenario.horizon, "mode": scenario.mode, "scheme": settings.scheme,
+        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
+        "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
+        "volume": result.volume(), "boundary_touch": meta["boundary_touch"],
+        "out": None if path is None else str(path),
+    }
+
+
+def format_solve_summary(summary: dict) -> str:
+    """The lines ``hjreach solve`` prints for :func:`solve_summary`."""
+    def fmt(v):
+        return f"{v:g}" if isinstance(v, float) else str(v)
+
+    s = summary
+    params = ", ".join(f"{k}={fmt(v)}" for k, v in s["parameters"].items())
+    touch = ", ".join(f"{t['name']} {t['side']}" for t in s["boundary_touch"]) or "none"
+    lines = [f"{s['preset']}: {s['game']} ({params})"]
+    model = s["pursuer_model"]
+    if model is not None:
+        lines.append(f"  pursuer: slipping robot at {model['speed_mps']:g} m/s on mu = {model['friction']:g} -> "
+                     f"R = {model['radius_m']:.4g} m, turn bound {model['max_turn_rate_radps']:.4g} rad/s")
+    lines.append(f"  grid {'x'.join(map(str, s['grid']))} on "
+                 f"{' x '.join(f'[{a:g}, {b:g}]' for a, b in zip(s['lo'], s['hi']))}, "
+                 f"{'tube' if s['mode'] == 'brt' else 'set'} to {s['horizon_s']:g} s, "
+                 f"{s['scheme']} + {s['time_integrator']}, cfl {s['cfl']:g}")
+    lines.append(f"  {s['steps']} steps in {s['wall_time_s']:.2f} s (compile {s['compile_time_s']:.2f} s)")
+    lines.append(f"  volume of the set: {s['volume']:.6g}")
+    lines.append(f"  set touches the domain boundary: {touch}")
+    if s["out"] is not None:
+        lines.append(f"  wrote {s['out']}")
+    return "\n".join(lines)

@@ -163,9 +163,11 @@ def load_scenario_file(path) -> ScenarioFile:
     if "rk" in solver and "time_integrator" in solver:
         raise InputError(f"{where}: give either solver.rk or solver.time_integrator, not both")
     if "rk" in solver:
-        if solver["rk"] not in (1, 2, 3):
-            raise InputError(f"{where}: solver.rk must be 1, 2 or 3, got {solver['rk']!r}")
-        overrides["time_integrator"] = f"rk{solver['rk']}"
+        orders = {n: name for name, n in hjreach.TIME_INTEGRATORS.items()}
+        rk = solver["rk"]
+        if isinstance(rk, bool) or rk not in orders:
+            raise InputError(f"{where}: solver.rk must be {', '.join(map(str, sorted(orders)))}, got {rk!r}")
+        overrides["time_integrator"] = orders[rk]
     for key in ("horizon", "mode", "scheme", "time_integrator"):
         if key in solver:
             overrides[key] = solver[key]

@@ -49,8 +49,8 @@ Homicidal Chauffeur game whose capture region is the whole plane) store the time
 Commands are held over each simulation step ``dt`` (zero-order hold) and capture is
 detected along each step's chord, so capture instants are exact to ``O(v w dt^2)``.
 
-Where a feedback from an interpolated gradient misleads: on *dispersal surfaces* (e.g. the
-mirror plane ``y = 0, psi = pi`` of a head-on meeting of two cars), the value has a kink,
+Where a feedback from an interpolated gradient misleads: on *dispersal surfaces* (e.g. a
+head-on meeting where turning left and turning right are equally good), the value has a kink,
 the central difference gradient averages the two sides and neither player gets a clear direction; and
 within about a cell of the set boundary the numerical value itself carries the scheme's
 error.  The margin keeps samples away from the boundary; the misses listed in a report

@@ -42,7 +42,8 @@ from .params import DEFAULT, RobotParams
 from .shared import real
 from .traction import LATERAL, MagicFormula, check_friction
 
-__all__ = ["SEED_TABLE_I", "optimal_slip_angle", "max_lateral_force", "optimal_lateral_slip",
+__all__ = ["SEED_TABLE_I", "format_table_one", "format_equivalent", "optimal_slip_angle", "max_lateral_force",
+           "optimal_lateral_slip",
            "min_turn_radius_formula", "min_turn_radius_esc", "max_turn_rate",
            "EquivalentPursuer", "equivalent_pursuer", "table_one", "hc_whole_plane_capture",
            "fit_circle"]
@@ -191,6 +192,42 @@ def table_one(speeds=(1.0, 2.0, 3.0), frictions=(0.1, 0.3), params: RobotParams 
                              radius_formula_m=r_f, radius_esc_m=r_e,
                              turn_rate_formula_radps=v / r_f, turn_rate_esc_radps=v / r_e))
     return rows
+
+
+def format_equivalent(data: dict) -> str:
+    """The lines ``hjreach pursuer`` prints: ``data`` has ``speed_mps``, ``friction``,
+    ``max_lateral_force_N``, ``eta_opt_mps``, ``radius_formula_m``, ``max_turn_rate_radps``
+    and optionally ``radius_esc_m``, ``max_turn_rate_esc_radps``."""
+    d = data
+    lines = [f"slipping robot at {d['speed_mps']:g} m/s on friction {d['friction']:g}:",
+             f"  peak lateral force {d['max_lateral_force_N']:.4g} N at lateral slip "
+             f"eta_opt = {d['eta_opt_mps']:.4g} m/s",
+             f"  equivalent kinematic pursuer: R = {d['radius_formula_m']:.4f} m, turn bound v/R = "
+             f"{d['max_turn_rate_radps']:.4f} rad/s"]
+    if "radius_esc_m" in d:
+        lines.append(f"  closed-loop ESC sharpest turn: R = {d['radius_esc_m']:.4f} m "
+                     f"({100 * (d['radius_esc_m'] / d['radius_formula_m'] - 1):+.2f} % of (6.6)), turn bound "
+                     f"{d['max_turn_rate_esc_radps']:.4f} rad/s")
+    return "\n".join(lines)
+
+
+def format_table_one(rows) -> str:
+    """The rows of :func:`table_one` as a text table next to the dissertation's printed radii."""
+    printed = {(r["speed_mps"], r["friction"]): r for r in SEED_TABLE_I}
+    head = (f"{'v (m/s)':>7} {'mu':>4} {'max F3 (N)':>10} {'eta_opt (m/s)':>13} {'R (6.6) (m)':>11} "
+            f"{'R ESC (m)':>9} {'ESC/(6.6)':>9} {'printed R':>10}")
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        s = printed.get((r["speed_mps"], r["friction"]), {})
+        esc = r["radius_esc_m"]
+        ratio = "-" if not math.isfinite(esc) else f"{100 * (esc / r['radius_formula_m'] - 1):+.1f}%"
+        esc_text = "-" if not math.isfinite(esc) else f"{esc:.3f}"
+        lines.append(f"{r['speed_mps']:7g} {r['friction']:4g} {r['max_lateral_force_N']:10.2f} "
+                     f"{r['eta_opt_mps']:13.3f} {r['radius_formula_m']:11.3f} {esc_text:>9} {ratio:>9} "
+                     f"{s.get('radius_m', math.nan):10g}")
+    lines.append("the dissertation's Table I prints eta_opt = 1.1 m/s at 3 m/s; a constant optimal slip "
+                 "angle gives 0.54 m/s, which reproduces its radii 8.8 and 2.9 m")
+    return "\n".join(lines)
 
 
 def hc_whole_plane_capture(capture_radius_m, pursuer_speed_mps, evader_speed_mps, friction,
