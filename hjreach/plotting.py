@@ -15,6 +15,24 @@ in ``games/``, the pursuer sits at the origin of the pursuer's frame).
 
 Slices between grid nodes are interpolated linearly along the third axis (wrapping on a
 periodic axis).  Files are written atomically.
+
+Styles (``style=``): ``"set"`` fills the set; ``"value"`` adds a colour map of ``V`` itself
+(diverging at the set's level, so the set is the blue side); :func:`plot_isochrones` draws the
+classic picture of a 2-D game such as the Homicidal Chauffeur: contour lines of the stored
+hitting time (the time to capture under optimal play) and, when several times are stored,
+the tube's boundary at each of them (the two agree: the tube at time ``t`` is where the hitting
+time is ``<= t``).
+
+Every marker drawn has a legend entry (set, boundary, capture circle, the marked player's
+position and heading).  ``frame_note`` puts a line under the figure saying which frame the
+axes are in and what the third axis means (the caller knows the game; this module does not).
+
+The 3-D render is for looking at, not for measuring: the periodic third axis is resampled
+finer by periodic cubic interpolation (``render_refine`` times) before marching cubes, so
+the sharp edges of a set are not drawn as a staircase of the grid's angle steps, and the
+surface is left open at the ends of a periodic axis (the set continues across ``0 = 2 pi``;
+a cap there would be a cut that is not in the set).  Volumes and mesh files use
+:func:`hjreach.mesh.isosurface` on the data as solved.
 """
 from __future__ import annotations
 
@@ -29,8 +47,12 @@ from matplotlib.patches import Circle, Patch
 from .grid import Grid
 from .result import Result, atomic_write
 
-__all__ = ["plot_result", "plot_capture_region", "plot_slices", "default_slices", "slice_value",
-           "axis_labels"]
+__all__ = ["plot_result", "plot_capture_region", "plot_slices", "plot_isochrones", "default_slices",
+           "slice_value", "axis_labels", "volume_unit", "isochrone_levels", "render_surface",
+           "capture_region_figure", "slices_figure", "isochrones_figure", "STYLES"]
+
+#: Drawing styles of :func:`plot_capture_region` and :func:`plot_slices`.
+STYLES = ("set", "value")
 
 SET_COLOR = "#d62728"
 CIRCLE_COLOR = "#1f77b4"
@@ -174,13 +196,44 @@ def _angle_text(a):
     return f"{a:.3g}"
 
 
-def _draw_set(ax, x, y, v, level):
-    """Fill ``v <= level`` and draw its boundary on a 2-D axes."""
+def volume_unit(units) -> str:
+    """Unit of a set's measure from its axis units: ``["m", "m", "rad"]`` -> ``"m²·rad"``.
+
+    Empty if any axis has no unit (the measure's unit is then unknown).
+    """
+    units = list(units)
+    if not units or any(not u for u in units):
+        return ""
+    counts = {}
+    for u in units:
+        counts[u] = counts.get(u, 0) + 1
+    sup = {1: "", 2: "²", 3: "³", 4: "⁴", 5: "⁵", 6: "⁶"}
+    return "·".join(f"{u}{sup.get(n, '^' + str(n))}" for u, n in counts.items())
+
+
+def _draw_set(ax, x, y, v, level, fill=True):
+    """Fill ``v <= level`` and draw its boundary on a 2-D axes; True if a boundary was drawn."""
     vmin = float(v.min())
-    if vmin <= level:
+    if vmin <= level and fill:
         ax.contourf(x, y, v.T, levels=[min(vmin, level) - 1.0, level], colors=[SET_COLOR], alpha=0.45)
-        if vmin < level < float(v.max()):
-            ax.contour(x, y, v.T, levels=[level], colors=["k"], linewidths=1.0)
+    if vmin < level < float(v.max()):
+        ax.contour(x, y, v.T, levels=[level], colors=["k"], linewidths=1.2)
+        return True
+    return False
+
+
+def _draw_value_map(fig, ax, x, y, v, level, colorbar=True):
+    """Colour map of ``v`` (diverging at ``level``: blue inside the set, red outside)."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    vmin, vmax = float(v.min()), float(v.max())
+    lo = min(vmin, level - 1e-9)
+    hi = max(vmax, level + 1e-9)
+    mesh = ax.pcolormesh(x, y, v.T, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=level, vmin=lo, vmax=hi),
+                         shading="auto", rasterized=True)
+    if colorbar:
+        fig.colorbar(mesh, ax=ax, shrink=0.85, label="value V (< level inside the set)")
+    return mesh
 
 
 def _draw_players(ax, grid, capture_radius, pursuer, capture_center, pursuer_label="pursuer"):
@@ -193,11 +246,22 @@ def _draw_players(ax, grid, capture_radius, pursuer, capture_center, pursuer_lab
     if pursuer is not None:
         px, py, heading = pursuer
         ax.plot([px], [py], marker="o", color="k", ms=5, zorder=5)
+        handles.append(Line2D([], [], marker="o", color="k", ls="", label=f"{pursuer_label} position"))
         if heading is not None:
             span = 0.08 * max(grid.hi[0] - grid.lo[0], grid.hi[1] - grid.lo[1])
             ax.annotate("", xy=(px + span * math.cos(heading), py + span * math.sin(heading)),
                         xytext=(px, py), arrowprops=dict(arrowstyle="-|>", color="k", lw=1.5), zorder=6)
-        handles.append(Line2D([], [], marker="o", color="k", ls="", label=pursuer_label))
+            handles.append(Line2D([], [], marker=r"$\rightarrow$", color="k", ls="", ms=11,
+                                  label=f"{pursuer_label} heading ({_angle_text(heading)} rad)"))
+    return handles
+
+
+def _set_handles(level, drew_boundary, fill=True):
+    handles = []
+    if fill:
+        handles.append(Patch(color=SET_COLOR, alpha=0.45, label=f"set V ≤ {level:g}"))
+    if drew_boundary:
+        handles.append(Line2D([], [], color="k", lw=1.2, label=f"boundary V = {level:g}"))
     return handles
 
 
@@ -209,12 +273,17 @@ def _frame(ax, grid, labels):
     ax.set_ylabel(labels[1])
 
 
+def _note(fig, frame_note):
+    if frame_note:
+        fig.text(0.5, 0.005, str(frame_note), ha="center", va="bottom", fontsize=8, wrap=True)
+
+
 def _save(fig, path, dpi):
     return atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi), suffix=".png.tmp")
 
 
-def _validate_common(path, capture_radius, pursuer, capture_center, level, dpi):
-    path = _check_png(path)
+def _validate_common(path, capture_radius, pursuer, capture_center, level, dpi, style="set"):
+    path = _check_png(path) if path is not None else None
     if capture_radius is not None:
         capture_radius = _check_number("capture_radius", capture_radius, positive=True)
     pursuer = _check_pursuer(pursuer)
@@ -225,15 +294,56 @@ def _validate_common(path, capture_radius, pursuer, capture_center, level, dpi):
         capture_center = c[:2]
     level = _check_number("level", level)
     dpi = _check_number("dpi", dpi, positive=True)
+    if style not in STYLES:
+        raise ValueError(f"style must be one of {', '.join(STYLES)}, got {style!r}")
     return path, capture_radius, pursuer, capture_center, level, dpi
+
+
+def _default_title(result, what=None):
+    meta = result.metadata if isinstance(result.metadata, dict) else {}
+    game = meta.get("preset") or meta.get("game") or "reach set"
+    times = np.asarray(result.times).ravel()
+    when = f", time-to-go {float(times[-1]):g} s" if times.size else ""
+    return f"{game}{': ' + what if what else ''}{when}"
 
 
 # --------------------------------------------------------------------------- figures
 
 
+def capture_region_figure(result, *, capture_radius=None, pursuer=None, capture_center=None,
+                          pursuer_label="pursuer", state_names=None, units=None, level=0.0, title=None,
+                          style="set", frame_note=None) -> Figure:
+    """The figure of :func:`plot_capture_region`, not written (for further drawing or tests)."""
+    value = _check_result(result, (2,), "plot_capture_region")
+    _, capture_radius, pursuer, capture_center, level, _ = _validate_common(
+        None, capture_radius, pursuer, capture_center, level, 1.0, style)
+    labels = axis_labels(result, state_names, units)
+    _, unit_list = _names_units(result, state_names, units)
+    grid = result.grid
+    x, y = grid.axes
+    fig = Figure(figsize=(6.8 if style == "value" else 6.4, 5.9))
+    ax = fig.add_subplot(1, 1, 1)
+    if style == "value":
+        _draw_value_map(fig, ax, x, y, value, level)
+    drew = _draw_set(ax, x, y, value, level, fill=style == "set")
+    handles = _set_handles(level, drew, fill=style == "set")
+    handles += _draw_players(ax, grid, capture_radius, pursuer, capture_center, str(pursuer_label))
+    _frame(ax, grid, labels)
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.85)
+    unit = volume_unit(unit_list)
+    area = result.volume()
+    ax.set_title(title if title is not None else _default_title(result), fontsize=11)
+    ax.text(0.01, 0.01, f"area of the set {area:.4g}{' ' + unit if unit else ''}", transform=ax.transAxes,
+            fontsize=8, va="bottom")
+    fig.tight_layout(rect=(0, 0.04 if frame_note else 0, 1, 1))
+    _note(fig, frame_note)
+    return fig
+
+
 def plot_capture_region(result, path, *, capture_radius=None, pursuer=None, capture_center=None,
                         pursuer_label="pursuer", state_names=None, units=None, level=0.0, title=None,
-                        dpi=120) -> Path:
+                        style="set", frame_note=None, dpi=120) -> Path:
     """PNG of a 2-D result: the set ``V <= level`` filled, with the capture circle and pursuer.
 
     Parameters
@@ -257,71 +367,246 @@ def plot_capture_region(result, path, *, capture_radius=None, pursuer=None, capt
     level : float
         Level of the set boundary (default 0).
     title : str, optional
+    style : {"set", "value"}
+        Fill the set, or draw a colour map of ``V`` with the set's boundary.
+    frame_note : str, optional
+        A line under the figure saying which frame the axes are in.
     dpi : float
 
     Returns
     -------
     pathlib.Path
     """
-    value = _check_result(result, (2,), "plot_capture_region")
-    path, capture_radius, pursuer, capture_center, level, dpi = _validate_common(
-        path, capture_radius, pursuer, capture_center, level, dpi)
-    labels = axis_labels(result, state_names, units)
-    grid = result.grid
-    x, y = grid.axes
-    fig = Figure(figsize=(6.4, 5.6))
-    ax = fig.add_subplot(1, 1, 1)
-    _draw_set(ax, x, y, value, level)
-    handles = [Patch(color=SET_COLOR, alpha=0.45, label=f"set V ≤ {level:g}")]
-    handles += _draw_players(ax, grid, capture_radius, pursuer, capture_center, str(pursuer_label))
-    _frame(ax, grid, labels)
-    ax.grid(True, lw=0.3, alpha=0.5)
-    ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.85)
-    ax.set_title(title if title is not None else _default_title(result))
-    fig.tight_layout()
+    path = _check_png(path)
+    dpi = _check_number("dpi", dpi, positive=True)
+    fig = capture_region_figure(result, capture_radius=capture_radius, pursuer=pursuer,
+                                capture_center=capture_center, pursuer_label=pursuer_label,
+                                state_names=state_names, units=units, level=level, title=title, style=style,
+                                frame_note=frame_note)
     return _save(fig, path, dpi)
 
 
-def _default_title(result):
-    meta = result.metadata if isinstance(result.metadata, dict) else {}
-    game = meta.get("preset") or meta.get("game") or "reach set"
-    times = np.asarray(result.times).ravel()
-    when = f", time-to-go {float(times[-1]):g} s" if times.size else ""
-    return f"{game}{when}"
+def isochrone_levels(result, levels=None) -> np.ndarray:
+    """Times (s) at which :func:`plot_isochrones` draws the hitting time's contour lines.
+
+    ``levels`` given: those (finite, > 0, increasing).  Otherwise the result's stored output
+    times when it keeps at least two after time 0, else about eight round values spread over
+    the finite hitting times.
+    """
+    if result.hit_time is None:
+        raise ValueError("this result stores no hitting time; solve with --hitting-time "
+                         "(hjreach.solve(..., hitting_time=True)) to draw isochrones")
+    if levels is not None:
+        try:
+            out = np.asarray([float(t) for t in np.atleast_1d(levels)])
+        except (TypeError, ValueError):
+            raise TypeError(f"levels must be a sequence of numbers, got {levels!r}") from None
+        if out.size == 0 or not np.all(np.isfinite(out)) or np.any(out <= 0) or np.any(np.diff(out) <= 0):
+            raise ValueError(f"levels must be finite times > 0 in increasing order, got {out.tolist()}")
+        return out
+    times = np.asarray(result.times, dtype=np.float64).ravel()
+    times = times[times > 0]
+    if result.values is not None and times.size >= 2:
+        return times
+    hit = np.asarray(result.hit_time, dtype=np.float64)
+    finite = hit[np.isfinite(hit) & (hit > 0)]
+    if finite.size == 0:
+        return np.array([float(times[-1]) if times.size else 1.0])
+    from matplotlib.ticker import MaxNLocator
+
+    ticks = MaxNLocator(nbins=8, steps=[1, 2, 2.5, 5, 10]).tick_values(0.0, float(finite.max()))
+    ticks = ticks[(ticks > 0) & (ticks <= finite.max() * (1 + 1e-9))]
+    return ticks if ticks.size else np.array([float(finite.max())])
 
 
-def _shaded_faces(mesh, light=(0.4, -0.5, 0.75)):
-    light = np.asarray(light) / np.linalg.norm(light)
-    shade = 0.35 + 0.65 * np.clip(mesh.face_normals @ light, 0.0, 1.0)
-    base = np.array([0.84, 0.15, 0.16])
-    return np.column_stack([np.outer(shade, base), np.full(len(shade), 0.9)])
+def isochrones_figure(result, *, levels=None, capture_radius=None, pursuer=None, capture_center=None,
+                      pursuer_label="pursuer", state_names=None, units=None, title=None, tubes=True,
+                      frame_note=None) -> Figure:
+    """The figure of :func:`plot_isochrones`, not written."""
+    _check_result(result, (2,), "plot_isochrones")
+    _, capture_radius, pursuer, capture_center, _, _ = _validate_common(
+        None, capture_radius, pursuer, capture_center, 0.0, 1.0)
+    levels = isochrone_levels(result, levels)
+    hit = np.asarray(result.hit_time, dtype=np.float64)
+    if hit.shape != result.grid.shape:
+        raise ValueError(f"hit_time has shape {hit.shape}, the grid {result.grid.shape}")
+    labels = axis_labels(result, state_names, units)
+    grid = result.grid
+    x, y = grid.axes
+    import matplotlib
+
+    cmap = matplotlib.colormaps["viridis"]
+    top = float(levels[-1])
+    colors = [cmap(0.92 * t / top) for t in levels]
+    fig = Figure(figsize=(7.2, 6.0))
+    ax = fig.add_subplot(1, 1, 1)
+    # never captured (inf): a value above every level, so that the last isochrone (often
+    # the horizon) is drawn where the captured region ends, and nothing is filled there
+    finite = np.isfinite(hit)
+    beyond = max(top, float(hit[finite].max()) if finite.any() else top) * 2.0 + 1.0
+    masked = np.ma.masked_invalid(np.where(finite, hit, beyond))
+    handles = []
+    if finite.any():
+        fill = ax.contourf(x, y, masked.T, levels=np.concatenate([[0.0], levels]), cmap="viridis",
+                           vmin=0.0, vmax=top / 0.92, alpha=0.35, extend="neither")
+        lines = ax.contour(x, y, masked.T, levels=levels, colors=colors, linewidths=1.0)
+        ax.clabel(lines, fmt=lambda t: f"{t:g} s", fontsize=7, inline=True)
+        fig.colorbar(fill, ax=ax, shrink=0.85, label="time to capture (s)")
+        lines.set_gid("isochrones")
+        handles.append(Line2D([], [], color=cmap(0.5), lw=1.0,
+                              label=f"isochrones: time to capture {', '.join(f'{t:g}' for t in levels)} s"))
+    handles.append(Patch(color="white", ec="0.6", label="never captured within the horizon"))
+    drawn_tubes = []
+    if tubes and result.values is not None:
+        times = np.asarray(result.times, dtype=np.float64).ravel()
+        for t, v in zip(times, result.values):
+            if t <= 0:
+                continue
+            v = np.asarray(v, dtype=np.float64)
+            if float(v.min()) < 0.0 < float(v.max()):
+                c = cmap(0.92 * min(t, top) / top)
+                cs = ax.contour(x, y, v.T, levels=[0.0], colors=[c], linewidths=1.8, linestyles=[(0, (4, 3))])
+                cs.set_gid(f"tube {t:g}")
+                drawn_tubes.append(t)
+        if drawn_tubes:
+            handles.append(Line2D([], [], color="0.3", lw=1.8, ls=(0, (4, 3)),
+                                  label=f"tube boundary at stored times {', '.join(f'{t:g}' for t in drawn_tubes)} s"))
+    handles += _draw_players(ax, grid, capture_radius, pursuer, capture_center, str(pursuer_label))
+    _frame(ax, grid, labels)
+    ax.grid(True, lw=0.3, alpha=0.4)
+    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.9)
+    ax.set_title(title if title is not None else _default_title(result, "time to capture"), fontsize=11)
+    fig.tight_layout(rect=(0, 0.04 if frame_note else 0, 1, 1))
+    _note(fig, frame_note)
+    return fig
 
 
-def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None, pursuer=None,
-                capture_center=None, pursuer_label="pursuer", state_names=None, units=None, level=0.0,
-                title=None, dpi=110) -> Path:
-    """PNG of a 3-D result: slices at values of the third axis and an isosurface render.
+def plot_isochrones(result, path, *, levels=None, capture_radius=None, pursuer=None, capture_center=None,
+                    pursuer_label="pursuer", state_names=None, units=None, title=None, tubes=True,
+                    frame_note=None, dpi=120) -> Path:
+    """PNG of a 2-D result's time to capture: isochrones of the hitting time and the tubes.
+
+    The classic picture of the Homicidal Chauffeur: contour lines of ``result.hit_time``
+    (the earliest time-to-go at which the state is in the set: the time to capture under
+    optimal play) at ``levels`` (default :func:`isochrone_levels`), the region between them
+    shaded by time, and, when the result stores several times (``values``), the tube's
+    boundary at each stored time dashed in the same colour as its isochrone.
 
     Parameters
     ----------
     result : Result
-        A 3-D result (axes 0 and 1 are drawn in each slice).
+        A 2-D result solved with the hitting time.
     path : path-like
         Output ``.png`` file.
-    slices : sequence of float, optional
-        Third-axis values (its units, e.g. radians); default :func:`default_slices`.  At most 9.
-    surface : bool
-        Add a 3-D render of the closed isosurface (default True).
-    capture_radius, pursuer, capture_center, pursuer_label, state_names, units, level, title, dpi
-        As for :func:`plot_capture_region`; the circle and pursuer are drawn in every slice.
+    levels : sequence of float, optional
+        Isochrone times (s).
+    tubes : bool
+        Draw the stored tubes' boundaries (default True).
+    capture_radius, pursuer, capture_center, pursuer_label, state_names, units, title, frame_note, dpi
+        As for :func:`plot_capture_region`.
 
     Returns
     -------
     pathlib.Path
     """
+    path = _check_png(path)
+    dpi = _check_number("dpi", dpi, positive=True)
+    fig = isochrones_figure(result, levels=levels, capture_radius=capture_radius, pursuer=pursuer,
+                            capture_center=capture_center, pursuer_label=pursuer_label,
+                            state_names=state_names, units=units, title=title, tubes=tubes,
+                            frame_note=frame_note)
+    return _save(fig, path, dpi)
+
+
+def _periodic_refine(value, axis, factor):
+    """``value`` resampled ``factor`` times finer along a periodic axis (periodic cubic spline)."""
+    from scipy.interpolate import CubicSpline
+
+    n = value.shape[axis]
+    s = np.arange(n + 1, dtype=np.float64)
+    closed = np.concatenate([value, np.take(value, [0], axis=axis)], axis=axis)
+    spline = CubicSpline(s, closed, axis=axis, bc_type="periodic")
+    return spline(np.arange(n * factor, dtype=np.float64) / factor)
+
+
+def render_surface(result, *, level=0.0, refine=None, max_nodes=4_000_000):
+    """Vertices and faces of the set's boundary for drawing a 3-D result.
+
+    Each periodic axis is resampled ``refine`` times finer by periodic cubic interpolation
+    (default: enough to make its spacing no coarser than the finest other axis relative to
+    the axis lengths, at most 6 times and ``max_nodes`` nodes); the surface is capped on the
+    non-periodic domain faces the set reaches (a real cut of the domain) and left open at
+    the ends of a periodic axis (no cut exists there).  For drawing only; measure volumes
+    with :func:`hjreach.mesh.isosurface`.
+
+    Returns
+    -------
+    (vertices (m, 3) ndarray in game units, faces (k, 3) int ndarray, refine factors per axis)
+    """
+    from skimage import measure
+
+    value = _check_result(result, (3,), "render_surface")
+    level = _check_number("level", level)
+    grid = result.grid
+    v = value - level
+    scale = float(np.max(np.abs(v))) or 1.0
+    v = np.where(v == 0.0, -1e-7 * scale, v)
+    factors = [1, 1, 1]
+    rel = [grid.spacing[k] / (grid.hi[k] - grid.lo[k]) for k in range(3)]
+    finest_other = min([rel[k] for k in range(3) if not grid.periodic[k]] or [min(rel)])
+    for k in range(3):
+        if not grid.periodic[k]:
+            continue
+        if refine is None:
+            f = int(min(6, max(4, math.ceil(2 * rel[k] / finest_other))))
+        else:
+            f = int(refine)
+            if f < 1:
+                raise ValueError(f"refine must be an integer >= 1, got {refine!r}")
+        while f > 1 and v.size * f > max_nodes:
+            f -= 1
+        if f > 1:
+            v = _periodic_refine(v, k, f)
+        factors[k] = f
+    spacing = np.array([grid.spacing[k] / factors[k] for k in range(3)])
+    if not np.any(v < 0):
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), tuple(factors)
+    # periodic axes: append the first slice (closes the period); others: an outside layer
+    pad = []
+    for k in range(3):
+        if grid.periodic[k]:
+            v = np.concatenate([v, np.take(v, [0], axis=k)], axis=k)
+            pad.append((0, 0))
+        else:
+            pad.append((1, 1))
+    v = np.pad(v, pad, mode="constant", constant_values=scale)
+    index, faces, _, _ = measure.marching_cubes(v, 0.0, gradient_direction="descent", allow_degenerate=False)
+    offset = np.array([0.0 if grid.periodic[k] else 1.0 for k in range(3)])
+    verts = np.array(grid.lo) + (index - offset) * spacing
+    verts = np.clip(verts, np.array(grid.lo), np.array(grid.hi))
+    return verts, faces.astype(np.int64), tuple(factors)
+
+
+def _shaded_faces(triangles, light=(0.4, -0.5, 0.75), box=None):
+    tri = np.asarray(triangles, dtype=np.float64)
+    if box is not None:                                 # shade in the drawn (normalised) box
+        tri = tri / np.asarray(box)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(n, axis=1, keepdims=True)
+    n = n / np.where(norm > 0, norm, 1.0)
+    light = np.asarray(light) / np.linalg.norm(light)
+    shade = 0.35 + 0.65 * np.abs(n @ light)             # two-sided: open ends show the inside
+    base = np.array([0.84, 0.15, 0.16])
+    return np.column_stack([np.outer(shade, base), np.full(len(shade), 0.95)])
+
+
+def slices_figure(result, *, slices=None, surface=True, capture_radius=None, pursuer=None,
+                  capture_center=None, pursuer_label="pursuer", state_names=None, units=None, level=0.0,
+                  title=None, style="set", frame_note=None, render_refine=None) -> Figure:
+    """The figure of :func:`plot_slices`, not written."""
     value = _check_result(result, (3,), "plot_slices")
-    path, capture_radius, pursuer, capture_center, level, dpi = _validate_common(
-        path, capture_radius, pursuer, capture_center, level, dpi)
+    _, capture_radius, pursuer, capture_center, level, _ = _validate_common(
+        None, capture_radius, pursuer, capture_center, level, 1.0, style)
     grid = result.grid
     labels = axis_labels(result, state_names, units)
     if slices is None:
@@ -337,30 +622,39 @@ def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None,
     ncols = 2 if len(slices) > 1 else 1
     nrows = int(math.ceil(len(slices) / ncols))
     extra = 1 if surface else 0
-    fig = Figure(figsize=(4.2 * (ncols + 1.3 * extra), 3.9 * nrows), layout="constrained")
+    fig = Figure(figsize=(4.2 * (ncols + 1.3 * extra) + (1.0 if style == "value" else 0.0),
+                          3.9 * nrows + (0.4 if frame_note else 0.0)), layout="constrained")
     gs = fig.add_gridspec(nrows, ncols + extra, width_ratios=[1.0] * ncols + [1.5] * extra)
-    names, units = _names_units(result, state_names, units)
+    names, unit_list = _names_units(result, state_names, units)
+    vlo, vhi = float(value.min()), float(value.max())
+    slice_axes = []
     for i, (at, plane) in enumerate(zip(slices, planes)):
         ax = fig.add_subplot(gs[i // ncols, i % ncols])
         x, y = grid.axes[0], grid.axes[1]
-        _draw_set(ax, x, y, plane, level)
+        if style == "value":
+            m = _draw_value_map(fig, ax, x, y, plane, level, colorbar=False)
+            m.set_norm(m.norm.__class__(vcenter=level, vmin=min(vlo, level - 1e-9), vmax=max(vhi, level + 1e-9)))
+        _draw_set(ax, x, y, plane, level, fill=style == "set")
         handles = _draw_players(ax, grid, capture_radius, pursuer, capture_center, str(pursuer_label))
         _frame(ax, grid, labels)
         ax.grid(True, lw=0.3, alpha=0.5)
         text = _angle_text(at) if _is_angle_axis(grid, 2) else f"{at:.3g}"
-        ax.set_title(f"{names[2]} = {text}" + (f" {units[2]}" if units[2] else ""), fontsize=10)
+        ax.set_title(f"{names[2]} = {text}" + (f" {unit_list[2]}" if unit_list[2] else ""), fontsize=10)
         if i == 0:
-            handles = [Patch(color=SET_COLOR, alpha=0.45, label=f"V ≤ {level:g}")] + handles
+            handles = _set_handles(level, True, fill=style == "set") + handles
             ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
+        slice_axes.append(ax)
+    if style == "value":
+        fig.colorbar(m, ax=slice_axes, shrink=0.8, label="value V (< level inside the set)")
     if surface:
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-        from .mesh import isosurface
-
         ax3 = fig.add_subplot(gs[:, ncols], projection="3d")
-        mesh = isosurface(result, level=level)
-        if len(mesh.faces):
-            coll = Poly3DCollection(mesh.triangles, facecolors=_shaded_faces(mesh), edgecolors="none",
+        verts, faces, factors = render_surface(result, level=level, refine=render_refine)
+        box = np.array(grid.hi) - np.array(grid.lo)
+        if len(faces):
+            tri = verts[faces]
+            coll = Poly3DCollection(tri, facecolors=_shaded_faces(tri, box=box), edgecolors="none",
                                     linewidths=0.0)
             ax3.add_collection3d(coll)
         ax3.set_xlim(grid.lo[0], grid.hi[0])
@@ -369,25 +663,72 @@ def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None,
         ax3.set_xlabel(labels[0])
         ax3.set_ylabel(labels[1])
         ax3.set_zlabel(labels[2])
+        if _is_angle_axis(grid, 2):
+            ticks = [grid.lo[2] + q * math.pi / 2 for q in range(5)]
+            ax3.set_zticks(ticks)
+            ax3.set_zticklabels([_angle_text(t) for t in ticks])
         ax3.view_init(elev=22, azim=-60)
         ax3.set_box_aspect((1.0, 1.0, 0.9), zoom=0.85)      # room for the axis labels
-        vol = float(mesh.volume) if len(mesh.faces) else 0.0
-        ax3.set_title(f"isosurface V = {level:g} (volume {vol:.4g})", fontsize=10)
+        from .mesh import isosurface
+
+        vol = float(isosurface(result, level=level).volume) if np.any(value <= level) else 0.0
+        unit = volume_unit(unit_list)
+        seam = (f"; open at {names[2]} = {_angle_text(grid.lo[2])} and {_angle_text(grid.hi[2])}: "
+                "the axis is periodic") if grid.periodic[2] else ""
+        ax3.set_title(f"boundary V = {level:g} (volume {vol:.4g}{' ' + unit if unit else ''})\n"
+                      f"{names[2]} resampled x{factors[2]} for drawing{seam}", fontsize=9)
     fig.suptitle(title if title is not None else _default_title(result))
+    if frame_note:
+        fig.get_layout_engine().set(rect=(0, 0.035, 1, 0.965))
+        _note(fig, frame_note)
+    return fig
+
+
+def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None, pursuer=None,
+                capture_center=None, pursuer_label="pursuer", state_names=None, units=None, level=0.0,
+                title=None, style="set", frame_note=None, render_refine=None, dpi=110) -> Path:
+    """PNG of a 3-D result: slices at values of the third axis and an isosurface render.
+
+    Parameters
+    ----------
+    result : Result
+        A 3-D result (axes 0 and 1 are drawn in each slice).
+    path : path-like
+        Output ``.png`` file.
+    slices : sequence of float, optional
+        Third-axis values (its units, e.g. radians); default :func:`default_slices`.  At most 9.
+    surface : bool
+        Add a 3-D render of the set's boundary (default True; see :func:`render_surface`).
+    render_refine : int, optional
+        Resampling factor of the periodic axis for the render (default: automatic).
+    capture_radius, pursuer, capture_center, pursuer_label, state_names, units, level, title, style,
+    frame_note, dpi
+        As for :func:`plot_capture_region`; the circle and pursuer are drawn in every slice.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = _check_png(path)
+    dpi = _check_number("dpi", dpi, positive=True)
+    fig = slices_figure(result, slices=slices, surface=surface, capture_radius=capture_radius,
+                        pursuer=pursuer, capture_center=capture_center, pursuer_label=pursuer_label,
+                        state_names=state_names, units=units, level=level, title=title, style=style,
+                        frame_note=frame_note, render_refine=render_refine)
     return _save(fig, path, dpi)
 
 
 def plot_result(result, path, **options) -> Path:
     """PNG of a 2-D or 3-D result: :func:`plot_capture_region` or :func:`plot_slices`.
 
-    Keyword options are those of the function chosen (``slices`` and ``surface`` only for
-    3-D); a 1-D or higher-dimensional result raises ValueError.
+    Keyword options are those of the function chosen (``slices``, ``surface`` and
+    ``render_refine`` only for 3-D); a 1-D or higher-dimensional result raises ValueError.
     """
     if not isinstance(result, Result):
         raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
     ndim = result.grid.ndim
     if ndim == 2:
-        bad = sorted(set(options) & {"slices", "surface"})
+        bad = sorted(set(options) & {"slices", "surface", "render_refine"})
         if bad:
             raise TypeError(f"option(s) {', '.join(bad)} apply to 3-D results only; this result is 2-D")
         return plot_capture_region(result, path, **options)
