@@ -626,9 +626,16 @@ def _markers(result):
     if meta.get("game") not in GAMES or "l" not in params:
         return {}
     if meta["game"] == "homicidal-chauffeur":            # pursuer heads +y in the game frame
-        return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, math.pi / 2))
-    label = "evader" if params.get("frame") == "evader" else "pursuer"
-    return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, 0.0), pursuer_label=label)
+        return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, math.pi / 2),
+                    frame_note="pursuer's frame: (x, y) is the evader's position relative to the pursuer, "
+                               "who sits at the origin heading +y")
+    if params.get("frame") == "evader":
+        note = ("evader's frame (Air3D): (x, y) is the pursuer's position relative to the evader (at the "
+                "origin, heading +x); psi = pursuer's heading - evader's heading")
+        return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, 0.0), pursuer_label="evader", frame_note=note)
+    note = ("pursuer's frame: (x, y) is the evader's position relative to the pursuer (at the origin, "
+            "heading +x); psi = evader's heading - pursuer's heading")
+    return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, 0.0), pursuer_label="pursuer", frame_note=note)
 
 
 def _add_plot(subparsers):
@@ -643,6 +650,11 @@ def _add_plot(subparsers):
                    help="3-D: third-axis values, comma separated, e.g. 0,0.5pi,pi (at most 9)")
     p.add_argument("--no-surface", action="store_true", help="3-D: leave out the isosurface render")
     p.add_argument("--level", type=lambda t: parse_number(t, "--level"), default=0.0, help="set level (default 0)")
+    p.add_argument("--style", choices=["auto", "set", "value", "isochrones"], default="auto",
+                   help="set: the set filled; value: a colour map of V with the set's boundary; isochrones "
+                        "(2-D, needs --hitting-time at solve): lines of equal time to capture and the tube at "
+                        "each stored time; auto (default): isochrones when the result stores hitting times, "
+                        "else set")
     p.add_argument("--title", help="figure title")
     p.set_defaults(func=_cmd_plot)
 
@@ -655,7 +667,25 @@ def _cmd_plot(args) -> int:
     ndim = result.grid.ndim
     if ndim not in (2, 3):
         raise UsageError(f"plot: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
-    options = dict(_markers(result), level=args.level, title=args.title)
+    options = dict(_markers(result), title=args.title)
+    style = args.style
+    if style == "auto":
+        style = "isochrones" if ndim == 2 and result.hit_time is not None else "set"
+    if style == "isochrones":
+        if ndim != 2:
+            raise UsageError("plot: --style isochrones draws 2-D results; for a 3-D result use set or value")
+        if result.hit_time is None:
+            raise UsageError(f"plot: --style isochrones needs hitting times, which {args.result!r} does not store: "
+                             "solve again with --hitting-time (and --times T1,T2,... for the tubes)")
+        if args.level != 0.0:
+            raise UsageError("plot: --level does not apply to --style isochrones (the set is V <= 0)")
+        from hjreach.plotting import plot_isochrones
+
+        path = plot_isochrones(result, args.out, **options)
+        print(f"wrote {path} (time to capture: isochrones of the hitting time"
+              + (", and the tube at each stored time)" if result.values is not None else ")"))
+        return 0
+    options.update(level=args.level, style=style)
     if ndim == 3:
         options.update(slices=args.slices, surface=not args.no_surface)
     elif args.slices is not None or args.no_surface:

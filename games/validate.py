@@ -712,48 +712,71 @@ def format_validation(report) -> str:
     return "\n".join(lines)
 
 
-def plot_validation(report, path, *, title=None, dpi=110):
-    """PNG of the kept trajectories (world frame): inside samples, outside samples, misses.
+def plot_validation(report, path, *, title=None, dpi=110, max_runs=8):
+    """PNG of the kept trajectories (world frame), one panel per side (inside, outside).
 
-    Solid lines are pursuers, dashed lines evaders; a circle of the capture radius marks each
-    capture.  Written atomically.
+    Each drawn run has its own colour and a number (at its pursuer's and evader's start and
+    at its end), so runs can be told apart where they cross; runs whose outcome disagrees
+    with the set are drawn thicker, numbered ``k ✗`` and listed in the legend as
+    disagreements.  The panel title says how many runs are drawn out of how many were
+    played, and how many of those agree.  Solid lines are pursuers, dashed lines evaders,
+    circles of the capture radius mark captures.  Written atomically.
     """
+    from pathlib import Path
+
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
-    from pathlib import Path
 
     if not isinstance(report, ValidationReport):
         raise TypeError(f"report must be a ValidationReport, got {type(report).__name__}")
     path = Path(path)
     if path.suffix.lower() != ".png":
         raise ValueError(f"figure path must end in .png, got {str(path)!r}")
-    fig = Figure(figsize=(11, 5.2))
+    fig = Figure(figsize=(12, 5.8))
     groups = (("inside", "started inside the set"), ("outside", "started outside the set"))
-    colors = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"]
+    colors = ["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22",
+              "#7f7f7f", "#aec7e8"]
     for k, (side, text) in enumerate(groups):
         ax = fig.add_subplot(1, 2, k + 1)
-        sims = [(lab, s) for lab, s in report.trajectories if lab.startswith(side)]
-        for j, (label, sim) in enumerate(sims[:8]):
-            c = "#d62728" if "miss" in label else colors[j % len(colors)]
-            ax.plot(sim.pursuer[:, 0], sim.pursuer[:, 1], "-", color=c, lw=1.3)
-            ax.plot(sim.evader[:, 0], sim.evader[:, 1], "--", color=c, lw=1.0)
-            ax.plot(sim.pursuer[0, 0], sim.pursuer[0, 1], "o", color=c, ms=4)
-            ax.plot(sim.evader[0, 0], sim.evader[0, 1], "s", color=c, ms=4)
+        sims = [(lab, s) for lab, s in report.trajectories if lab.split()[0] == side]
+        # disagreements first, so they are drawn whatever max_runs is
+        sims = sorted(sims, key=lambda item: "miss" not in item[0])[:max_runs]
+        handles = []
+        for j, (label, sim) in enumerate(sims):
+            c = colors[j % len(colors)]
+            miss = "miss" in label
+            lw = 2.4 if miss else 1.2
+            tag = f"{j + 1}{' ✗' if miss else ''}"
+            ax.plot(sim.pursuer[:, 0], sim.pursuer[:, 1], "-", color=c, lw=lw)
+            ax.plot(sim.evader[:, 0], sim.evader[:, 1], "--", color=c, lw=lw * 0.8)
+            ax.plot(sim.pursuer[0, 0], sim.pursuer[0, 1], "o", color=c, ms=5)
+            ax.plot(sim.evader[0, 0], sim.evader[0, 1], "s", color=c, ms=5)
+            for pos in (sim.pursuer[0, :2], sim.evader[-1, :2]):
+                ax.annotate(tag, pos, xytext=(3, 3), textcoords="offset points", fontsize=8, color=c,
+                            fontweight="bold" if miss else "normal")
             if sim.captured:
                 ax.add_patch(Circle(sim.pursuer[-1, :2], sim.capture_radius, fill=False, color=c, lw=0.8))
+            outcome = f"captured at {sim.capture_time:.2f} s" if sim.captured else "not captured"
+            handles.append(Line2D([], [], color=c, lw=lw,
+                                  label=f"run {tag}: {outcome}{' (disagrees with the set)' if miss else ''}"))
         d = report.data[side]
-        ax.set_title(f"{text}: {d['agree']} of {d['samples']} agree", fontsize=10)
+        played = d["samples"]
+        n_miss = played - d["agree"]
+        ax.set_title(f"{text}: {len(sims)} of {played} runs drawn; {d['agree']} of {played} agree"
+                     + (f", {n_miss} disagree" if n_miss else ""), fontsize=10)
         ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel("x (m)")
+        ax.set_xlabel("x (m), world frame")
         ax.set_ylabel("y (m)")
         ax.grid(True, lw=0.3, alpha=0.5)
-        handles = [Line2D([], [], color="k", ls="-", label="pursuer"),
-                   Line2D([], [], color="k", ls="--", label="evader")]
-        if any("miss" in lab for lab, _ in sims[:8]):
-            handles.append(Line2D([], [], color="#d62728", ls="-", label="disagreement"))
-        ax.legend(handles=handles, fontsize=7, loc="best")
+        handles += [Line2D([], [], color="k", ls="-", label="pursuer path"),
+                    Line2D([], [], color="k", ls="--", label="evader path"),
+                    Line2D([], [], color="k", marker="o", ls="", label="pursuer start"),
+                    Line2D([], [], color="k", marker="s", ls="", label="evader start"),
+                    Line2D([], [], color="k", marker="o", ls="", mfc="none", ms=10, label="capture circle")]
+        ax.legend(handles=handles, fontsize=6.5, loc="best", framealpha=0.85)
     p = report.data["pursuer"]
-    fig.suptitle(title or f"{report.data['result']}: {p['kind']} pursuer vs optimal evader (world frame)")
+    name = report.data.get("result_name") or report.data.get("result")
+    fig.suptitle(title or f"{name}: {p['kind']} pursuer vs optimal evader (world frame)")
     fig.tight_layout()
     return hjreach.atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi), suffix=".png.tmp")

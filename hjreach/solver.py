@@ -19,6 +19,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from . import moving as _moving
 from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
@@ -365,16 +366,18 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     grid : Grid
     dynamics : Dynamics
         The game (Hamiltonian and dissipation bounds).
-    target : ndarray, grid shape
-        Target set as a value array, negative inside (a signed distance is best).
+    target : ndarray (grid shape), callable(tau) or TimeVarying
+        Target set as a value array, negative inside (a signed distance is best); or a
+        target that changes with the time-to-go (see :mod:`hjreach.moving`; tubes only).
     horizon : float
         Final time-to-go (seconds, in the game's time unit), > 0.
     settings : SolverSettings, optional
     mode : {"brt", "brs"}
         Tube (the set of states that reach the target at *some* time-to-go up to the
         horizon) or set (reach it *at* the horizon).
-    obstacle : ndarray, optional
-        States with ``obstacle < 0`` are forbidden to the pursuer (reach-avoid).
+    obstacle : ndarray, callable(tau) or TimeVarying, optional
+        States with ``obstacle < 0`` are forbidden to the pursuer (reach-avoid); may change
+        with the time-to-go like the target.
     times : sequence of float, optional
         Output times in (0, horizon]; the horizon is always the last.
     keep : {"last", "all"}
@@ -396,6 +399,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     -------
     Result
     """
+    moving_target, moving_obstacle, target, obstacle = _moving.split(grid, target, obstacle, horizon, mode)
     settings, horizon, target, obstacle, convergence_tol = _validate(
         grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol)
     out_times = _output_times(times, horizon)
@@ -433,6 +437,9 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
             new, dt, spare = stepper.step(V, bufs, remaining)
             if dt >= remaining * (1 - 1e-12):
                 dt = remaining
+            if moving_target is not None or moving_obstacle is not None:
+                _moving.impose(stepper, new, moving_target, moving_obstacle, obst,
+                               t_out if dt == remaining else tau + dt)
             if post_step:  # obstacle, hitting time, largest change: one pass, only when asked for
                 change = _post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
             bufs = spare
@@ -451,6 +458,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         if converged:
             break
     wall = time.perf_counter() - t0
+    boundary_rate = _moving.boundary_rate(stepper, V, bufs[0], obst if obstacle is not None else None)
 
     meta = {
         "game": getattr(dynamics, "name", type(dynamics).__name__),
@@ -472,6 +480,11 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         "wall_time_s": wall,
         "compile_time_s": compile_time,
         "obstacle": obstacle is not None,
+        "moving_target": moving_target is not None,
+        "moving_obstacle": moving_obstacle is not None,
+        # largest |dV/dtau| within 3 cells of the set's boundary at the final time (1/s x V's
+        # unit): how fast the boundary still moves; ~0 for a tube that has stopped growing
+        "boundary_rate": boundary_rate,
         "version": _version(),
     }
     if metadata:
