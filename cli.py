@@ -12,7 +12,8 @@ Subcommands and the functions behind them:
 ``solve``     :func:`games.pipeline.run_scenario` on a preset, a game or a TOML scenario file
 ``presets``   :data:`games.presets.PRESETS`
 ``mesh``      :func:`hjreach.mesh.export_zero_set`
-``plot``      :func:`hjreach.plotting.plot_result`
+``plot``      :func:`hjreach.plotting.plot_result` / :func:`hjreach.plotting.plot_isochrones`
+``view``      :func:`hjreach.view.write_view` (interactive HTML)
 ``validate``  :func:`games.validate.validate_result`
 ``pursuer``   :func:`wmr.equivalent.equivalent_pursuer`
 ``table``     :func:`wmr.equivalent.table_one`
@@ -695,6 +696,52 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- view
+
+
+def _add_view(subparsers):
+    p = subparsers.add_parser(
+        "view", help="write an interactive 3-D view of a result (one HTML file, works offline)",
+        description="Write a self-contained HTML page (plotly, embedded: no server, no network) that shows "
+                    "the set's boundary, slices coloured by V and the capture cylinder of a 3-D result, "
+                    "rotating in a browser; a 2-D result is shown as a colour map with the set's boundary "
+                    "and, when stored, the isochrones of the time to capture. Needs plotly "
+                    "(pip install \"hjreach[view]\").")
+    p.add_argument("result", help="result file (.npz)")
+    p.add_argument("--out", required=True, help="page to write (.html)")
+    p.add_argument("--slices", type=lambda t: [parse_number(x, "--slices") for x in t.split(",") if x.strip()],
+                   help="3-D: third-axis values of the slice planes, e.g. 0,0.5pi,pi (default 0, pi/2, pi, 3pi/2)")
+    p.add_argument("--level", type=lambda t: parse_number(t, "--level"), default=0.0, help="set level (default 0)")
+    p.add_argument("--title", help="page title")
+    p.set_defaults(func=_cmd_view)
+
+
+def _cmd_view(args) -> int:
+    result = load_result(args.result)
+    check_output_path(args.out, (".html", ".htm"))
+    try:
+        from hjreach.view import write_view
+
+        import plotly  # noqa: F401
+    except ImportError:
+        raise UsageError("view needs plotly, which is not installed: pip install \"hjreach[view]\"") from None
+    ndim = result.grid.ndim
+    if ndim not in (2, 3):
+        raise UsageError(f"view: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
+    if ndim == 2 and args.slices is not None:
+        raise UsageError("view: --slices applies to 3-D results; this result is 2-D")
+    markers = _markers(result)
+    options = dict(level=args.level, title=args.title, frame_note=markers.get("frame_note"))
+    if "capture_radius" in markers:
+        options["capture_radius"] = markers["capture_radius"]
+    if ndim == 3:
+        options["slices"] = args.slices
+    path = write_view(result, args.out, **options)
+    size = os.path.getsize(path) / 1e6
+    print(f"wrote {path} ({size:.1f} MB, self-contained: open it in a browser, no server needed)")
+    return 0
+
+
 # --------------------------------------------------------------------------- validate
 
 
@@ -920,7 +967,7 @@ def _cmd_compare(args) -> int:
 # --------------------------------------------------------------------------- entry point
 
 #: Functions that add one subcommand each to the subparsers.
-SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_validate, _add_pursuer,
+SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_view, _add_validate, _add_pursuer,
                _add_table, _add_export, _add_compare]
 
 
