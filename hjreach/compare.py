@@ -57,6 +57,36 @@ def load_any(source, *, periodic=None) -> Result:
                     f"got {type(source).__name__}")
 
 
+def _meta(result):
+    meta = getattr(result, "metadata", None)
+    return meta if isinstance(meta, dict) else {}
+
+
+def _frame_notes(ra, rb):
+    """Notes when A and B are not the same problem: other game, frame or parameters.
+
+    A node-by-node comparison of results in different frames (e.g. two cars in the pursuer's
+    and in the evader's frame) compares different states at each node, so a high agreement
+    means nothing; say so instead of letting the number stand alone.
+    """
+    ma, mb = _meta(ra), _meta(rb)
+    pa, pb = ma.get("parameters") or {}, mb.get("parameters") or {}
+    notes = []
+    if ma.get("game") and mb.get("game") and ma["game"] != mb["game"]:
+        notes.append(f"A is a {ma['game']} result and B a {mb['game']} result: their states are not the same "
+                     "quantities, so the agreement below compares unlike things")
+        return notes
+    fa, fb = pa.get("frame"), pb.get("frame")
+    if fa and fb and fa != fb:
+        notes.append(f"A is in the {fa}'s frame and B in the {fb}'s frame: each node means a different state "
+                     "in the two results, so the node-by-node agreement below does not measure whether they "
+                     "agree; bring one into the other's frame first (games.two_cars.swap_frame)")
+    diff = sorted(k for k in set(pa) & set(pb) if k != "frame" and pa[k] != pb[k])
+    if diff:
+        notes.append("the game parameters differ: " + ", ".join(f"{k} {pa[k]!r} vs {pb[k]!r}" for k in diff))
+    return notes
+
+
 @dataclass(frozen=True)
 class Comparison:
     """Outcome of :func:`compare_results` (A is the reference).
@@ -287,6 +317,7 @@ def compare_results(a, b, *, level=0.0, periodic=None) -> Comparison:
     va = np.asarray(ra.value, dtype=np.float64)
     vb = np.asarray(rb.value, dtype=np.float64)
     notes = []
+    notes += _frame_notes(ra, rb)
     same = _same_grid(ga, gb)
     if same:
         vb_on_a = vb

@@ -79,6 +79,17 @@ class Result:
     hit_time: np.ndarray = None
     metadata: dict = field(default_factory=dict)
 
+    def __repr__(self):
+        times = np.asarray(self.times).ravel()
+        meta = self.metadata if isinstance(self.metadata, dict) else {}
+        what = meta.get("preset") or meta.get("game") or "result"
+        extra = [f"values at {len(times)} times" if self.values is not None else None,
+                 "hit_time" if self.hit_time is not None else None]
+        extra = "".join(f", {e}" for e in extra if e)
+        span = f"time-to-go {float(times[-1]):g} s" if times.size else "no times"
+        return (f"Result({what}, grid {'x'.join(map(str, self.grid.shape))}, {span}, "
+                f"{np.count_nonzero(np.asarray(self.value) <= 0)} nodes in the set{extra})")
+
     # -------------------------------------------------------------- set measures
     @property
     def inside(self) -> np.ndarray:
@@ -86,7 +97,11 @@ class Result:
         return self.value <= 0
 
     def volume(self) -> float:
-        """Measure of the set: nodes with ``V <= 0`` times the cell volume."""
+        """Measure of the set: nodes with ``V <= 0`` times the cell volume.
+
+        In the product of the axes' units (``m²·rad`` for the two-cars game's ``x, y, psi``;
+        ``m²`` for the Homicidal Chauffeur); :func:`hjreach.plotting.volume_unit` spells it.
+        """
         return float(np.count_nonzero(self.value <= 0)) * self.grid.cell_volume
 
     def value_at(self, points):
