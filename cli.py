@@ -444,7 +444,22 @@ def _cmd_solve(args) -> int:
     print(f"  volume of the set: {summary['volume']:.6g}")
     print(f"  set touches the domain boundary: {touch}")
     print(f"  wrote {path}")
+    _note_play_policy(result, str(path))
     return 0
+
+
+def _note_play_policy(result, path):
+    """After a solve: say on stderr when the result cannot steer validation or simulation."""
+    from games.play_policy import PlayPolicyError, play_policy
+
+    try:
+        play_policy(result, "auto", path)
+    except PlayPolicyError as exc:
+        text = str(exc).split("; solve again with output times: ")
+        fix = text[1].split(" (or validate")[0] if len(text) > 1 else ""
+        print(f"{PROG}: note: the tube is still growing at the horizon and {path} stores one time, so "
+              f"`validate` and `simulate` will refuse it; to play the game from it, solve with output times: {fix}",
+              file=sys.stderr)
 
 
 # --------------------------------------------------------------------------- presets
@@ -774,6 +789,11 @@ def _add_validate(subparsers):
     p.add_argument("--inside-play", choices=["value", "hit-time"], default="value",
                    help="inside states: steer by the value (default) or play the minimum-time game on "
                         "the hitting time (needs a result solved with --hitting-time)")
+    p.add_argument("--play", choices=["auto", "time-dependent", "stationary"], default="auto",
+                   help="the players' feedback: time-dependent steers by V(., T - t) from the stored times; "
+                        "stationary steers by V(., T) throughout (optimal only for a converged tube); auto "
+                        "(default): time-dependent when times are stored, stationary when the tube had "
+                        "converged, else refuse and print the solve command that stores the times")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="draw a few trajectories")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -796,12 +816,18 @@ def _cmd_validate(args) -> int:
     if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
         raise UsageError(f"validate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
                          "does not record one: give --friction MU")
+    from games.play_policy import PlayPolicyError, play_policy
+
+    try:
+        play_policy(result, args.play, args.result)      # refuse before any simulation
+    except PlayPolicyError as exc:
+        raise UsageError(f"validate: {exc}") from None
     progress, close = _count_bar(args.quiet, f"validate {args.pursuer}")
     try:
         report = validate_result(result, pursuer=args.pursuer, samples=args.samples, margin=args.margin,
                                  band=args.band, seed=args.seed, dt=args.dt, long_factor=args.long_factor,
                                  friction=args.friction, strategy=args.strategy, inside_play=inside_play,
-                                 progress=progress)
+                                 progress=progress, policy=args.play, path=args.result)
     finally:
         close()
     if args.plot is not None:

@@ -67,6 +67,7 @@ import numpy as np
 import hjreach
 
 from . import _checks
+from .play_policy import play_policy
 from .presets import GAMES, make_game
 from .simulate import (
     KinematicCar,
@@ -336,21 +337,21 @@ def _hit_values(result, horizon):
     return np.where(np.isfinite(h), h, 2.0 * horizon + 1.0)
 
 
-def _make_play(strategy, game, result, lookahead_s, on="value"):
+def _make_play(strategy, game, result, lookahead_s, on="value", time_dep=None):
     """Both players' strategies on the value (``on="value"``) or on the hitting time."""
     if strategy not in STRATEGIES:
         raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     if on == "hit_time":
         horizon = float(result.metadata.get("horizon", result.times[-1]))
         return JointOptimalPlay(game, result.grid, _hit_values(result, horizon), strategy, lookahead_s)
-    if _time_dependent(result):
+    if (_time_dependent(result) if time_dep is None else time_dep):
         return JointOptimalPlay(game, result.grid, result.values, strategy, lookahead_s,
                                 times=result.times, horizon=float(result.times[-1]))
     return JointOptimalPlay(game, result.grid, result.value, strategy, lookahead_s)
 
 
 def named_initial_conditions(result, game=None, *, pursuer=None, duration=None, dt=0.01,
-                             strategy="lookahead", lookahead_s=0.1, inside_play="value"):
+                             strategy="lookahead", lookahead_s=0.1, inside_play="value", time_dep=None):
     """The seed's named starts for the result's game, with their values and outcomes.
 
     Each start is simulated twice from the seed's world poses: optimal play of both players
@@ -371,7 +372,7 @@ def named_initial_conditions(result, game=None, *, pursuer=None, duration=None, 
     cases = SEED_INITIAL_CONDITIONS.get(game.name, ())
     horizon = float(result.metadata.get("horizon", result.times[-1]))
     duration = 2.0 * horizon if duration is None else duration
-    play = _make_play(strategy, game, result, lookahead_s)
+    play = _make_play(strategy, game, result, lookahead_s, time_dep=time_dep)
     play_capture = (_make_play(strategy, game, result, lookahead_s, "hit_time")
                     if inside_play == "hit_time" and result.hit_time is not None else play)
     out = []
@@ -457,7 +458,8 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
                     band: float = 1.0, seed: int = 0, dt: float = 0.01, tolerance: float = None,
                     long_factor: float = 2.0, friction: float = None, named: bool = True,
                     strategy: str = "lookahead", lookahead_s: float = 0.1, inside_play: str = "value",
-                    keep_trajectories: int = 3, max_misses: int = 20, progress=None) -> ValidationReport:
+                    keep_trajectories: int = 3, max_misses: int = 20, progress=None, policy: str = "auto",
+                    path=None) -> ValidationReport:
     """Check a reach set by simulating the game from states inside and outside it.
 
     Parameters
@@ -500,6 +502,13 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     max_misses : int
         Misses listed per side in the report.
     progress : callable(done, total), optional
+    policy : {"auto", "time-dependent", "stationary"}
+        Which feedback the players use (:func:`games.play_policy.play_policy`): ``auto``
+        plays on the stored times when there are several, on ``V(., T)`` when the tube had
+        converged, and refuses (ValueError naming the fix) a one-time result whose tube was
+        still growing.  The report's ``play`` says which was played and why.
+    path : str, optional
+        The result's file, named in the report and in the suggested fix.
 
     Returns
     -------
@@ -541,7 +550,9 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     if result.hit_time is not None:
         h = np.asarray(result.hit_time, dtype=np.float64)
         hit = np.where(np.isfinite(h), h, horizon)
-    play = _make_play(strategy, game, result, lookahead_s)
+    policy_info = play_policy(result, policy, path)
+    time_dep = policy_info["time_dependent"]
+    play = _make_play(strategy, game, result, lookahead_s, time_dep=time_dep)
     if inside_play not in INSIDE_PLAYS:
         raise ValueError(f"inside_play must be one of {', '.join(INSIDE_PLAYS)}, got {inside_play!r}")
     if inside_play == "hit_time" and hit is None:
@@ -613,10 +624,12 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
                      friction=mu if pursuer != "kinematic" else None),
         settings=dict(samples=int(samples), margin=margin, band=band if math.isfinite(band) else None,
                       seed=int(seed), dt_s=dt, strategy=strategy,
-                      time_dependent=_time_dependent(result),
+                      time_dependent=time_dep, policy=policy,
                       inside_play=inside_play,
                       lookahead_s=lookahead_s if strategy == "lookahead" else None, horizon_s=horizon, mode=mode, tolerance_s=tolerance,
                       long_duration_s=long_duration),
+        play=dict(policy="time-dependent" if time_dep else "stationary", reason=policy_info["reason"],
+                  forced=policy_info["forced"]),
         inside=side_reports["inside"],
         outside=side_reports["outside"],
     )
@@ -639,7 +652,7 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     if named:
         data["named"] = named_initial_conditions(result, game, pursuer=player, duration=long_duration, dt=dt,
                                                  strategy=strategy, lookahead_s=lookahead_s,
-                                                 inside_play=inside_play)
+                                                 inside_play=inside_play, time_dep=time_dep)
     data["wall_time_s"] = time.perf_counter() - t_start
     return ValidationReport(data, trajectories)
 
@@ -681,6 +694,8 @@ def format_validation(report) -> str:
              f"  {s['samples']} samples per side, margin {s['margin']:g}, band {'inf' if s['band'] is None else format(s['band'], 'g')}, "
              f"horizon {s['horizon_s']:g} s (+{s['tolerance_s']:.3g} s), runs to {s['long_duration_s']:g} s, "
              f"dt {s['dt_s']:g} s, seed {s['seed']}"]
+    if d.get("play"):
+        lines.append(f"  play: {d['play']['policy']} ({d['play']['reason']})")
     lines.append(format_validation_table({p["kind"]: d}))
     i = d["inside"]
     if i.get("capture_minus_predicted_s"):

@@ -1,0 +1,132 @@
+"""Which feedback validation and simulation may play from a result, and why.
+
+Playing the game from a value function needs the value *at the time-to-go that remains*:
+at simulation time ``t`` of a game of horizon ``T`` both players steer by ``V(., T - t)``.
+A result has that when it stores the tube at several times (``Result.values``, ``hjreach
+solve --times ...``): the **time-dependent** policy.  With only the final value ``V(., T)``
+the players can steer by it throughout (the **stationary** policy); that is the optimal
+feedback only when the tube has stopped changing by ``T`` (a converged tube: then
+``V(., T - t) = V(., T)`` near the set's boundary for every ``t``).  For a tube still growing
+at ``T`` the stationary policy is not optimal play, and a check built on it can make a
+correct set look wrong (the Homicidal Chauffeur whose capture region is the whole plane,
+solved to 3 s: 59 of 100 outside samples "escape" when played on ``V(., 3)``, all 100 agree
+when played on the stored times).
+
+:func:`play_policy` decides, from the result alone:
+
+1. values stored at >= 2 times: time-dependent;
+2. else the solve stopped on convergence (``metadata["converged"]``), or the boundary had
+   stopped moving at ``T`` (``metadata["boundary_rate"]``, the largest ``|dV/dtau|`` within
+   three cells of the boundary, below a tenth of the finest cell per second): stationary;
+3. else (the tube still grows at ``T``): refused, with the command that fixes it (the same
+   solve with ``--times``);
+4. a result written before the boundary rate was recorded: stationary, with a note that
+   convergence is unknown.
+
+``policy="stationary"`` forces the stationary policy (the caller takes responsibility; the
+report says so), ``policy="time-dependent"`` requires stored times.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["POLICIES", "PlayPolicyError", "play_policy", "time_dependent", "fix_command",
+           "suggested_times"]
+
+#: Values of the ``policy`` argument.
+POLICIES = ("auto", "time-dependent", "stationary")
+
+
+class PlayPolicyError(ValueError):
+    """The result cannot steer the players as asked (the message names the fix)."""
+
+
+def time_dependent(result) -> bool:
+    """Whether ``result`` stores its tube at several times-to-go (``values`` and ``times``)."""
+    return (result.values is not None and np.ndim(result.values) == result.grid.ndim + 1
+            and len(result.values) == len(result.times) >= 2 and bool(np.all(np.diff(result.times) > 0)))
+
+
+def suggested_times(horizon: float, n: int = 6) -> list:
+    """``n`` round output times spread over ``(0, horizon]``."""
+    step = horizon / n
+    mag = 10 ** math.floor(math.log10(step))
+    step = min((m * mag for m in (1, 2, 2.5, 5, 10) if m * mag >= step), default=step)
+    times = [round(k * step, 10) for k in range(1, int(horizon / step + 1e-9) + 1)]
+    if not times or times[-1] < horizon - 1e-9:
+        times.append(horizon)
+    return times
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def fix_command(result, path=None) -> str:
+    """The ``hjreach solve`` command that redoes ``result`` with output times."""
+    meta = result.metadata if isinstance(result.metadata, dict) else {}
+    grid = result.grid
+    horizon = float(meta.get("horizon", np.asarray(result.times).ravel()[-1]))
+    name = meta.get("preset") or meta.get("game") or "GAME"
+    parts = ["hjreach solve", str(name), "--grid", ",".join(map(str, grid.shape)),
+             "--domain=" + ",".join(f"{_fmt(float(a))}:{_fmt(float(b))}" for a, b in zip(grid.lo, grid.hi)),
+             "--horizon", _fmt(horizon)]
+    for key, value in (meta.get("parameters") or {}).items():
+        parts += [f"--{key.replace('_', '-')}", _fmt(value)]
+    parts += ["--times", ",".join(_fmt(t) for t in suggested_times(horizon))]
+    parts += ["--out", str(path) if path is not None else "RESULT.npz"]
+    return " ".join(parts)
+
+
+def play_policy(result, policy: str = "auto", path=None) -> dict:
+    """``{"time_dependent": bool, "reason": str, "forced": bool}`` for ``result``.
+
+    Raises :class:`PlayPolicyError` (a ValueError) when the policy asked for cannot be
+    played, with a message that names the fix.
+    """
+    if policy not in POLICIES:
+        raise ValueError(f"policy must be one of {', '.join(POLICIES)}, got {policy!r}")
+    meta = result.metadata if isinstance(result.metadata, dict) else {}
+    where = f"{path}" if path is not None else "the result"
+    if time_dependent(result):
+        times = np.asarray(result.times, dtype=np.float64).ravel()
+        if policy == "stationary":
+            return dict(time_dependent=False, forced=True,
+                        reason=f"stationary play on V(., T) was asked for, although {where} stores the tube at "
+                               f"{times.size} times")
+        return dict(time_dependent=True, forced=False,
+                    reason=f"{where} stores the tube at {times.size} times-to-go ({_fmt(float(times[0]))} to "
+                           f"{_fmt(float(times[-1]))} s): at time t both players steer by V(., T - t)")
+    if policy == "time-dependent":
+        raise PlayPolicyError(f"time-dependent play needs the tube at several times, which {where} does not store; "
+                              f"solve again with --times: {fix_command(result, path)}")
+    if policy == "stationary":
+        return dict(time_dependent=False, forced=True,
+                    reason="stationary play on V(., T) was asked for (--play stationary); it is optimal play "
+                           "only if the tube has converged by T")
+    if meta.get("converged"):
+        return dict(time_dependent=False, forced=False,
+                    reason=f"the solve stopped on convergence at time-to-go {_fmt(float(meta.get('final_time', 0)))} "
+                           "s: V(., T) is the stationary value, played at every time")
+    rate = meta.get("boundary_rate")
+    if "boundary_rate" not in meta:
+        return dict(time_dependent=False, forced=False,
+                    reason="the result stores one time and does not record whether its tube had converged "
+                           "(written by an older hjreach): played on V(., T) as if converged; if in doubt, "
+                           "solve again with --times")
+    spacing = [s for s, p in zip(result.grid.spacing, result.grid.periodic) if not p] or list(result.grid.spacing)
+    limit = 0.1 * min(spacing)
+    if rate is None or rate <= limit:
+        return dict(time_dependent=False, forced=False,
+                    reason="the tube had stopped growing by the horizon (its boundary moves "
+                           f"{0.0 if rate is None else rate:.2g} per s at T, below {limit:.2g}, a tenth of a cell): "
+                           "V(., T) is the stationary value, played at every time")
+    raise PlayPolicyError(
+        f"{where} stores only the final time and its tube is still growing at the horizon (the boundary moves "
+        f"about {rate:.2g} m/s at T), so steering by V(., T) would not be optimal play and could make a correct "
+        f"set look wrong; solve again with output times: {fix_command(result, path)} "
+        "(or validate with --play stationary to play on V(., T) anyway)")
