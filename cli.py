@@ -15,6 +15,7 @@ Subcommands and the functions behind them:
 ``plot``      :func:`hjreach.plotting.plot_result` / :func:`hjreach.plotting.plot_isochrones`
 ``view``      :func:`hjreach.view.write_view` (interactive HTML)
 ``validate``  :func:`games.validate.validate_result`
+``simulate``  :func:`games.trajectory.play_from_state` (one run from a given state)
 ``pursuer``   :func:`wmr.equivalent.equivalent_pursuer`
 ``table``     :func:`wmr.equivalent.table_one`
 ``export``    :func:`hjreach.matlab.export_mat`
@@ -841,6 +842,74 @@ def _cmd_validate(args) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- simulate
+
+
+def _add_simulate(subparsers):
+    from games.validate import PURSUERS, STRATEGIES
+
+    p = subparsers.add_parser(
+        "simulate", help="play the game from a state you give; write the trajectory and a figure",
+        description="Play the game from the game state --state (the result's coordinates and frame, e.g. "
+                    "x,y,psi for two cars), both players steering by the value function, until capture or "
+                    "--duration; write the trajectory (CSV or JSON: time, both players' world poses, the "
+                    "game state, V and the distance) and optionally a figure. The feedback follows the same "
+                    "rule as validate (--play).")
+    p.add_argument("result", help="result file (.npz)")
+    p.add_argument("--state", required=True,
+                   type=lambda t: [parse_number(x, "--state") for x in t.split(",") if x.strip()],
+                   help="initial game state, comma separated (pi allowed), e.g. --state=3,0,pi")
+    p.add_argument("--out", required=True, help="trajectory file (.csv or .json)")
+    p.add_argument("--plot", metavar="FILE.png", help="also draw the run")
+    p.add_argument("--duration", type=positive("--duration"), help="longest run, s (default twice the horizon)")
+    p.add_argument("--dt", type=positive("--dt"), default=0.01, help="simulation step, s (default 0.01)")
+    p.add_argument("--pursuer", choices=PURSUERS, default="kinematic", help="pursuer model (default kinematic)")
+    p.add_argument("--friction", type=positive("--friction"), help="friction of the slipping robot")
+    p.add_argument("--strategy", choices=list(STRATEGIES), default="lookahead",
+                   help="how the players use the value function (default lookahead)")
+    p.add_argument("--play", choices=["auto", "time-dependent", "stationary"], default="auto",
+                   help="the players' feedback (as for validate)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _cmd_simulate(args) -> int:
+    from games.play_policy import PlayPolicyError
+    from games.trajectory import TRAJECTORY_FORMATS, play_from_state, plot_trajectory
+    from games.validate import game_from_result, result_friction
+
+    result = load_result(args.result)
+    check_output_path(args.out, TRAJECTORY_FORMATS)
+    if args.plot is not None:
+        check_output_path(args.plot, ".png", "--plot")
+    game_from_result(result)
+    if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
+        raise UsageError(f"simulate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
+                         "does not record one: give --friction MU")
+    try:
+        traj = play_from_state(result, args.state, duration=args.duration, dt=args.dt, strategy=args.strategy,
+                               pursuer=args.pursuer, friction=args.friction, policy=args.play, path=args.result)
+    except PlayPolicyError as exc:
+        raise UsageError(f"simulate: {exc}") from None
+    out = traj.write(args.out)
+    fig = plot_trajectory(traj, result, args.plot, frame_note=_markers(result).get("frame_note")) \
+        if args.plot is not None else None
+    s = traj.summary
+    if args.json:
+        _print_json(dict(s, out=str(out), plot=str(fig) if fig else None))
+        return 0
+    st = ", ".join(f"{n} = {v:.4g}" for n, v in zip(s["state_names"], s["state0"]))
+    print(f"{s['game']} from {st}: V(x0, T) = {s['value0']:+.4f}, predicted {s['predicted']} "
+          f"(T = {s['horizon_s']:g} s)")
+    print(f"  play: {s['play']['policy']} ({s['play']['reason']})")
+    if s["captured"]:
+        print(f"  captured at {s['capture_time_s']:.3f} s")
+    else:
+        print(f"  not captured in {s['duration_s']:g} s; closest approach {s['min_distance_m']:.3f} m")
+    print(f"  wrote {out} ({len(traj.columns['t_s'])} samples)" + (f" and {fig}" if fig else ""))
+    return 0
+
+
 # --------------------------------------------------------------------------- pursuer and table
 
 
@@ -993,7 +1062,8 @@ def _cmd_compare(args) -> int:
 # --------------------------------------------------------------------------- entry point
 
 #: Functions that add one subcommand each to the subparsers.
-SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_view, _add_validate, _add_pursuer,
+SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_view, _add_validate, _add_simulate,
+               _add_pursuer,
                _add_table, _add_export, _add_compare]
 
 
