@@ -313,6 +313,18 @@ def _add_solve(subparsers):
     p.add_argument("--times", type=parse_times, help="extra output times (s), comma separated; keeps all")
     p.add_argument("--hitting-time", action="store_true", help="also store the time to capture per node")
     p.add_argument("--float32", action="store_true", help="store values in float32")
+    p.add_argument("--dissipation", choices=["global", "local", "locallocal"],
+                   help="Lax-Friedrichs dissipation: global (default), local, or local-local (ToolboxLS names)")
+    p.add_argument("--convergence-tol", dest="convergence_tol", type=positive("--convergence-tol"), metavar="TOL",
+                   help="stop once the largest change of V per second falls below TOL (the tube has converged)")
+    sets = p.add_argument_group(
+        "target and obstacles (shape tables as in scenario files, TOML inline syntax; axes by state name)")
+    sets.add_argument("--target", metavar="SHAPE", type=lambda t: _shape_option(t, "--target"),
+                      help='replace the capture set, e.g. --target \'{type = "box", lo = [-1, -1], hi = [1, 1], '
+                           'axes = ["x", "y"]}\' (types: ball, cylinder, box, union, intersection, complement, '
+                           'game = the capture set; velocity = [...] moves it)')
+    sets.add_argument("--obstacle", metavar="SHAPE", action="append", type=lambda t: _shape_option(t, "--obstacle"),
+                      help="states the pursuer may not enter (reach-avoid); repeat for several (their union)")
     g = p.add_argument_group("game parameters (override the preset)")
     g.add_argument("--v1", type=positive("--v1"), help="pursuer speed (m/s)")
     g.add_argument("--v2", type=positive("--v2"), help="evader speed (m/s)")
@@ -332,6 +344,15 @@ def _add_solve(subparsers):
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_solve)
+
+
+def _shape_option(text, option):
+    from hjreach.shapes import parse_inline
+
+    try:
+        return parse_inline(text, option)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def scenario_from_args(args):
@@ -383,6 +404,11 @@ def scenario_from_args(args):
         overrides["time_integrator"] = f"rk{args.rk}"
     if getattr(args, "mode", None) is not None:
         overrides["mode"] = args.mode
+    for key in ("dissipation", "convergence_tol", "target"):
+        if getattr(args, key, None) is not None:
+            overrides[key] = getattr(args, key)
+    if getattr(args, "obstacle", None):
+        overrides["obstacles"] = tuple(scenario.obstacles) + tuple(args.obstacle)
     if overrides:
         scenario = scenario.replace(**overrides)
     if speed is not None:
@@ -424,9 +450,12 @@ def _cmd_solve(args) -> int:
         "pursuer_model": model,
         "grid": list(scenario.shape), "lo": list(scenario.lo), "hi": list(scenario.hi),
         "horizon_s": scenario.horizon, "mode": scenario.mode, "scheme": settings.scheme,
-        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
+        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "dissipation": settings.dissipation,
+        "obstacles": len(scenario.obstacles), "custom_target": scenario.target is not None,
+        "converged": meta.get("converged"), "final_time_s": meta.get("final_time"), "steps": meta["steps"],
         "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
-        "volume": result.volume(), "boundary_touch": meta["boundary_touch"], "out": str(path),
+        "volume": result.volume(), "volume_unit": _volume_unit(meta), "boundary_touch": meta["boundary_touch"],
+        "out": str(path),
     }
     if args.json:
         _print_json(summary)
@@ -441,12 +470,31 @@ def _cmd_solve(args) -> int:
           f"{' x '.join(f'[{a:g}, {b:g}]' for a, b in zip(scenario.lo, scenario.hi))}, "
           f"{'tube' if scenario.mode == 'brt' else 'set'} to {scenario.horizon:g} s, "
           f"{settings.scheme} + {settings.time_integrator}, cfl {settings.cfl:g}")
-    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s)")
-    print(f"  volume of the set: {summary['volume']:.6g}")
+    if scenario.target is not None or scenario.obstacles:
+        print(f"  target: {'custom' if scenario.target is not None else 'the capture set'}; "
+              f"obstacles: {len(scenario.obstacles)} (reach-avoid)" if scenario.obstacles else
+              "  target: custom; no obstacles")
+    stop = (f", converged at time-to-go {meta['final_time']:.4g} s (tolerance {scenario.convergence_tol:g} per s)"
+            if meta.get("converged") else "")
+    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s){stop}")
+    unit = _volume_unit(meta)
+    print(f"  {'area' if scenario.grid.ndim == 2 else 'volume'} of the set: {summary['volume']:.6g}"
+          + (f" {unit}" if unit else ""))
     print(f"  set touches the domain boundary: {touch}")
     print(f"  wrote {path}")
     _note_play_policy(result, str(path))
     return 0
+
+
+def _volume_unit(meta):
+    """Unit of a result's set measure from its metadata (``m²·rad``; empty if unknown)."""
+    from hjreach.plotting import volume_unit
+
+    units = meta.get("units")
+    names = meta.get("state_names") or []
+    if isinstance(units, dict):
+        units = [units.get(n, "") for n in names]
+    return volume_unit(units or [])
 
 
 def _note_play_policy(result, path):
@@ -634,8 +682,24 @@ def _cmd_mesh(args) -> int:
 # --------------------------------------------------------------------------- plot
 
 
+def _obstacle_for_figure(result):
+    """The result's obstacle as an array for figures (a moving one at the horizon), or None."""
+    from games.reach_avoid import result_obstacle
+
+    try:
+        obstacle = result_obstacle(result)
+    except ValueError:
+        return None
+    if obstacle is None:
+        return None
+    if hasattr(obstacle, "at"):
+        meta = result.metadata if isinstance(result.metadata, dict) else {}
+        obstacle = obstacle.at(float(meta.get("horizon", result.times[-1])))
+    return obstacle
+
+
 def _markers(result):
-    """``dict(capture_radius, pursuer, pursuer_label)`` for a result of a known game."""
+    """``dict(capture_radius, pursuer, pursuer_label, frame_note)`` for a result of a known game."""
     from games.presets import GAMES
 
     meta = result.metadata if isinstance(result.metadata, dict) else {}
@@ -684,7 +748,7 @@ def _cmd_plot(args) -> int:
     ndim = result.grid.ndim
     if ndim not in (2, 3):
         raise UsageError(f"plot: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
-    options = dict(_markers(result), title=args.title)
+    options = dict(_markers(result), title=args.title, obstacle=_obstacle_for_figure(result))
     style = args.style
     if style == "auto":
         style = "isochrones" if ndim == 2 and result.hit_time is not None else "set"

@@ -150,9 +150,10 @@ def state_units(game: str) -> dict:
 
 # --------------------------------------------------------------------------- scenario files
 
-_FILE_KEYS = {"name", "preset", "game", "description", "parameters", "pursuer", "grid", "solver"}
+_FILE_KEYS = {"name", "preset", "game", "description", "parameters", "pursuer", "grid", "solver", "target",
+              "obstacles"}
 _GRID_KEYS = {"lo", "hi", "shape", "periodic"}
-_SOLVER_KEYS = {"horizon", "mode", "scheme", "time_integrator", "rk", "cfl"}
+_SOLVER_KEYS = {"horizon", "mode", "scheme", "time_integrator", "rk", "cfl", "dissipation", "convergence_tol"}
 _PURSUER_KEYS = {"speed_mps", "friction", "method"}
 
 
@@ -269,9 +270,19 @@ def load_scenario_file(path) -> ScenarioFile:
         if solver["rk"] not in (1, 2, 3):
             raise ValueError(f"{where}: solver.rk must be 1, 2 or 3, got {solver['rk']!r}")
         overrides["time_integrator"] = f"rk{solver['rk']}"
-    for key in ("horizon", "mode", "scheme", "time_integrator"):
+    for key in ("horizon", "mode", "scheme", "time_integrator", "dissipation", "convergence_tol"):
         if key in solver:
             overrides[key] = solver[key]
+    if "target" in data:
+        if not isinstance(data["target"], dict):
+            raise ValueError(f"{where}: [target] must be a table (type = ..., see hjreach.shapes), got "
+                             f"{data['target']!r}")
+        overrides["target"] = data["target"]
+    if "obstacles" in data:
+        obs = data["obstacles"]
+        if not isinstance(obs, list) or not all(isinstance(o, dict) for o in obs):
+            raise ValueError(f"{where}: obstacles must be [[obstacles]] tables (type = ..., see hjreach.shapes)")
+        overrides["obstacles"] = tuple(obs)
     for key in ("name", "description"):
         if key in data:
             overrides[key] = str(data[key])

@@ -56,6 +56,7 @@ from typing import Mapping
 import numpy as np
 
 import hjreach
+from hjreach import shapes as _shapes
 
 from .homicidal_chauffeur import HomicidalChauffeur
 from .two_cars import TwoCars
@@ -125,6 +126,17 @@ class Scenario:
     scheme, time_integrator : str
         Spatial scheme and TVD Runge-Kutta order (see :class:`hjreach.SolverSettings`).
     description : str
+    target : dict, optional
+        A shape spec (:mod:`hjreach.shapes`) replacing the game's capture set; ``{type =
+        "game"}`` inside it stands for the game's own target (e.g. a union with it).
+    obstacles : sequence of dict
+        Shape specs of states the pursuer may not enter (reach-avoid); their union is the
+        obstacle.  Shapes may move (``velocity``).
+    dissipation : {"global", "local", "locallocal"}
+        Lax-Friedrichs variant (:class:`hjreach.SolverSettings`).
+    convergence_tol : float, optional
+        Stop once the largest change of ``V`` per second falls below this (the tube has
+        converged; the result's metadata then says ``converged``).
     """
 
     name: str
@@ -139,6 +151,10 @@ class Scenario:
     scheme: str = "weno5"
     time_integrator: str = "rk3"
     description: str = ""
+    target: object = None
+    obstacles: tuple = ()
+    dissipation: str = "global"
+    convergence_tol: float = None
     _dynamics: object = field(default=None, init=False, repr=False, compare=False)
     _grid: object = field(default=None, init=False, repr=False, compare=False)
 
@@ -166,11 +182,32 @@ class Scenario:
             raise ValueError(f"horizon must be a finite number > 0, got {self.horizon!r}")
         if self.mode not in hjreach.MODES:
             raise ValueError(f"mode must be one of {', '.join(hjreach.MODES)}, got {self.mode!r}")
-        hjreach.SolverSettings(scheme=self.scheme, time_integrator=self.time_integrator)
+        hjreach.SolverSettings(scheme=self.scheme, time_integrator=self.time_integrator,
+                               dissipation=self.dissipation)
+        if self.convergence_tol is not None:
+            try:
+                tol = float(self.convergence_tol)
+            except (TypeError, ValueError):
+                tol = math.nan
+            if not (math.isfinite(tol) and tol > 0):
+                raise ValueError(f"convergence_tol must be a number > 0 (per second), got {self.convergence_tol!r}")
+            object.__setattr__(self, "convergence_tol", tol)
+        obstacles = self.obstacles
+        if isinstance(obstacles, dict):
+            obstacles = (obstacles,)
+        object.__setattr__(self, "obstacles", tuple(dict(o) if isinstance(o, Mapping) else o
+                                                    for o in (obstacles or ())))
+        if self.target is not None and not isinstance(self.target, Mapping):
+            raise ValueError(f"target must be a shape table (see hjreach.shapes), got {self.target!r}")
+        if (self.target is not None or self.obstacles) and self.mode != "brt" and (
+                _shapes.is_moving(self.target) or any(_shapes.is_moving(o) for o in self.obstacles)):
+            raise ValueError("moving targets or obstacles need mode = 'brt' (a tube)")
         for name, value in (("lo", grid.lo), ("hi", grid.hi), ("shape", grid.shape),
                             ("periodic", grid.periodic), ("horizon", horizon),
                             ("_dynamics", dyn), ("_grid", grid)):
             object.__setattr__(self, name, value)
+        if self.target is not None or self.obstacles:
+            self.sets()                                   # refuse bad shapes now, naming them
 
     # ------------------------------------------------------------------ building
     @property
@@ -183,12 +220,31 @@ class Scenario:
         return self._grid
 
     def settings(self, **kwargs) -> hjreach.SolverSettings:
-        """Solver settings with this scenario's scheme and integrator (``kwargs`` add e.g. ``cfl``)."""
+        """Solver settings with this scenario's scheme, integrator and dissipation (``kwargs``
+        add e.g. ``cfl``)."""
+        kwargs.setdefault("dissipation", self.dissipation)
         return hjreach.SolverSettings(scheme=self.scheme, time_integrator=self.time_integrator, **kwargs)
 
+    def sets(self):
+        """``(target, obstacle or None)``: arrays, or :class:`hjreach.TimeVarying` for moving ones."""
+        grid, names = self._grid, self._dynamics.state_names
+        game_target = self._dynamics.target(grid)
+        if self.target is None:
+            target = game_target
+        else:
+            target = _shapes.build_set(self.target, grid, state_names=names, horizon=self.horizon,
+                                       game_target=game_target, where="target")
+        obstacle = None
+        if self.obstacles:
+            spec = (self.obstacles[0] if len(self.obstacles) == 1
+                    else {"type": "union", "sets": [dict(o) for o in self.obstacles]})
+            obstacle = _shapes.build_set(spec, grid, state_names=names, horizon=self.horizon, where="obstacles")
+        return target, obstacle
+
     def build(self):
-        """``(grid, dynamics, target, horizon)`` ready for :func:`hjreach.solve`."""
-        return self._grid, self._dynamics, self._dynamics.target(self._grid), self.horizon
+        """``(grid, dynamics, target, horizon)`` ready for :func:`hjreach.solve` (the target
+        may be a :class:`hjreach.TimeVarying`; the obstacle comes from :meth:`sets`)."""
+        return self._grid, self._dynamics, self.sets()[0], self.horizon
 
     def replace(self, **overrides) -> "Scenario":
         """A copy with scenario fields (``lo``, ``hi``, ``shape``, ``periodic``, ``horizon``,
@@ -217,6 +273,7 @@ class Scenario:
         out["parameters"] = dict(self.parameters)
         for k in ("lo", "hi", "shape", "periodic"):
             out[k] = list(out[k])
+        out["obstacles"] = [dict(o) for o in self.obstacles]
         return out
 
 
@@ -322,6 +379,13 @@ def solve_scenario(scenario: Scenario, *, settings=None, progress=None, times=No
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     grid, dyn, target, horizon = scenario.build()
+    _, own_obstacle = scenario.sets() if scenario.obstacles else (None, None)
+    if own_obstacle is not None:
+        if obstacle is not None:
+            raise ValueError("the scenario has obstacles; give them there, not also as obstacle=")
+        obstacle = own_obstacle
+    if convergence_tol is None:
+        convergence_tol = scenario.convergence_tol
     if settings is None:
         settings = scenario.settings()
     extra = {} if max_steps is None else {"max_steps": max_steps}

@@ -68,6 +68,7 @@ import hjreach
 
 from . import _checks
 from .play_policy import play_policy
+from .reach_avoid import first_obstacle_entry, result_custom_target, result_obstacle
 from .presets import GAMES, make_game
 from .simulate import (
     KinematicCar,
@@ -551,6 +552,11 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
         h = np.asarray(result.hit_time, dtype=np.float64)
         hit = np.where(np.isfinite(h), h, horizon)
     policy_info = play_policy(result, policy, path)
+    if result_custom_target(result) is not None:
+        raise ValueError("validate checks capture (distance <= the capture radius) and this result's target is a "
+                         "custom set from its scenario; validating reach-custom-target results is not supported")
+    obstacle = result_obstacle(result, list(game.state_names))
+    through_obstacle = {"inside": 0, "outside": 0}
     time_dep = policy_info["time_dependent"]
     play = _make_play(strategy, game, result, lookahead_s, time_dep=time_dep)
     if inside_play not in INSIDE_PLAYS:
@@ -571,6 +577,11 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
             sim = _simulate(game, play_in if side == "inside" else play, player, evader, state,
                             long_duration, dt)
             t_cap = float(sim.capture_time) if sim.captured else None
+            if obstacle is not None and t_cap is not None:
+                states_run = game.to_game(sim.pursuer, sim.evader)
+                if first_obstacle_entry(obstacle, result.grid, states_run, sim.times, horizon) < t_cap:
+                    t_cap = None                 # captured only after the state crossed an obstacle
+                    through_obstacle[side] += 1
             if side == "inside":
                 ok = t_cap is not None and t_cap <= horizon + tolerance
             else:
@@ -612,6 +623,8 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
             rep["min_distance_m"] = _stats([r[2] for r in rows])
             rep["capture_time_s"] = _stats(caps)
         rep["misses"] = misses
+        if obstacle is not None:
+            rep["captures_through_obstacle"] = through_obstacle[side]
         side_reports[side] = rep
 
     data = dict(
@@ -637,6 +650,10 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     if pursuer != "kinematic" and not _close(player.max_turn_rate, game.pursuer_turn_rate, 0.02):
         notes.append(f"the slipping robot's equivalent turn bound {player.max_turn_rate:.4g} rad/s differs from "
                      f"the game's w1_max {game.pursuer_turn_rate:.4g} rad/s: the set was computed for another pursuer")
+    if obstacle is not None:
+        notes.append("reach-avoid: a run counts as a capture only if the capture comes before the game state "
+                     f"first enters an obstacle ({through_obstacle['inside']} inside and {through_obstacle['outside']} "
+                     "outside runs were captured only through one)")
     if mode == "brs":
         notes.append("the result is a reach set (BRS), not a tube: inside means capture at time-to-go T "
                      "exactly; the check uses capture by T")

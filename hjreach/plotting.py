@@ -256,6 +256,30 @@ def _draw_players(ax, grid, capture_radius, pursuer, capture_center, pursuer_lab
     return handles
 
 
+OBSTACLE_COLOR = "0.35"
+
+
+def _draw_obstacle(ax, x, y, obstacle):
+    """Hatch ``obstacle < 0``; the legend handle, or None if it is empty here."""
+    if obstacle is None:
+        return None
+    o = np.asarray(obstacle, dtype=np.float64)
+    if not np.any(o < 0):
+        return None
+    ax.contourf(x, y, o.T, levels=[float(o.min()) - 1.0, 0.0], colors="none", hatches=["////"])
+    ax.contour(x, y, o.T, levels=[0.0], colors=[OBSTACLE_COLOR], linewidths=1.0)
+    return Patch(facecolor="white", edgecolor=OBSTACLE_COLOR, hatch="////", label="obstacle (may not be entered)")
+
+
+def _check_obstacle(obstacle, grid):
+    if obstacle is None:
+        return None
+    o = np.asarray(obstacle, dtype=np.float64)
+    if o.shape != grid.shape:
+        raise ValueError(f"obstacle must have the grid's shape {grid.shape}, got {o.shape}")
+    return o
+
+
 def _set_handles(level, drew_boundary, fill=True):
     handles = []
     if fill:
@@ -303,7 +327,9 @@ def _default_title(result, what=None):
     meta = result.metadata if isinstance(result.metadata, dict) else {}
     game = meta.get("preset") or meta.get("game") or "reach set"
     times = np.asarray(result.times).ravel()
-    when = f", time-to-go {float(times[-1]):g} s" if times.size else ""
+    when = f", time-to-go {float(times[-1]):.4g} s" if times.size else ""
+    if meta.get("converged") and times.size:
+        when = f", converged by time-to-go {float(times[-1]):.4g} s"
     return f"{game}{': ' + what if what else ''}{when}"
 
 
@@ -312,7 +338,7 @@ def _default_title(result, what=None):
 
 def capture_region_figure(result, *, capture_radius=None, pursuer=None, capture_center=None,
                           pursuer_label="pursuer", state_names=None, units=None, level=0.0, title=None,
-                          style="set", frame_note=None) -> Figure:
+                          style="set", frame_note=None, obstacle=None) -> Figure:
     """The figure of :func:`plot_capture_region`, not written (for further drawing or tests)."""
     value = _check_result(result, (2,), "plot_capture_region")
     _, capture_radius, pursuer, capture_center, level, _ = _validate_common(
@@ -327,6 +353,8 @@ def capture_region_figure(result, *, capture_radius=None, pursuer=None, capture_
         _draw_value_map(fig, ax, x, y, value, level)
     drew = _draw_set(ax, x, y, value, level, fill=style == "set")
     handles = _set_handles(level, drew, fill=style == "set")
+    ob = _draw_obstacle(ax, x, y, _check_obstacle(obstacle, grid))
+    handles += [ob] if ob is not None else []
     handles += _draw_players(ax, grid, capture_radius, pursuer, capture_center, str(pursuer_label))
     _frame(ax, grid, labels)
     ax.grid(True, lw=0.3, alpha=0.5)
@@ -343,7 +371,7 @@ def capture_region_figure(result, *, capture_radius=None, pursuer=None, capture_
 
 def plot_capture_region(result, path, *, capture_radius=None, pursuer=None, capture_center=None,
                         pursuer_label="pursuer", state_names=None, units=None, level=0.0, title=None,
-                        style="set", frame_note=None, dpi=120) -> Path:
+                        style="set", frame_note=None, obstacle=None, dpi=120) -> Path:
     """PNG of a 2-D result: the set ``V <= level`` filled, with the capture circle and pursuer.
 
     Parameters
@@ -371,6 +399,8 @@ def plot_capture_region(result, path, *, capture_radius=None, pursuer=None, capt
         Fill the set, or draw a colour map of ``V`` with the set's boundary.
     frame_note : str, optional
         A line under the figure saying which frame the axes are in.
+    obstacle : ndarray (grid shape), optional
+        An obstacle's value array: ``obstacle < 0`` is hatched (reach-avoid results).
     dpi : float
 
     Returns
@@ -382,7 +412,7 @@ def plot_capture_region(result, path, *, capture_radius=None, pursuer=None, capt
     fig = capture_region_figure(result, capture_radius=capture_radius, pursuer=pursuer,
                                 capture_center=capture_center, pursuer_label=pursuer_label,
                                 state_names=state_names, units=units, level=level, title=title, style=style,
-                                frame_note=frame_note)
+                                frame_note=frame_note, obstacle=obstacle)
     return _save(fig, path, dpi)
 
 
@@ -421,7 +451,7 @@ def isochrone_levels(result, levels=None) -> np.ndarray:
 
 def isochrones_figure(result, *, levels=None, capture_radius=None, pursuer=None, capture_center=None,
                       pursuer_label="pursuer", state_names=None, units=None, title=None, tubes=True,
-                      frame_note=None) -> Figure:
+                      frame_note=None, obstacle=None) -> Figure:
     """The figure of :func:`plot_isochrones`, not written."""
     _check_result(result, (2,), "plot_isochrones")
     _, capture_radius, pursuer, capture_center, _, _ = _validate_common(
@@ -471,6 +501,8 @@ def isochrones_figure(result, *, levels=None, capture_radius=None, pursuer=None,
         if drawn_tubes:
             handles.append(Line2D([], [], color="0.3", lw=1.8, ls=(0, (4, 3)),
                                   label=f"tube boundary at stored times {', '.join(f'{t:g}' for t in drawn_tubes)} s"))
+    ob = _draw_obstacle(ax, x, y, _check_obstacle(obstacle, grid))
+    handles += [ob] if ob is not None else []
     handles += _draw_players(ax, grid, capture_radius, pursuer, capture_center, str(pursuer_label))
     _frame(ax, grid, labels)
     ax.grid(True, lw=0.3, alpha=0.4)
@@ -483,7 +515,7 @@ def isochrones_figure(result, *, levels=None, capture_radius=None, pursuer=None,
 
 def plot_isochrones(result, path, *, levels=None, capture_radius=None, pursuer=None, capture_center=None,
                     pursuer_label="pursuer", state_names=None, units=None, title=None, tubes=True,
-                    frame_note=None, dpi=120) -> Path:
+                    frame_note=None, obstacle=None, dpi=120) -> Path:
     """PNG of a 2-D result's time to capture: isochrones of the hitting time and the tubes.
 
     The classic picture of the Homicidal Chauffeur: contour lines of ``result.hit_time``
@@ -514,7 +546,7 @@ def plot_isochrones(result, path, *, levels=None, capture_radius=None, pursuer=N
     fig = isochrones_figure(result, levels=levels, capture_radius=capture_radius, pursuer=pursuer,
                             capture_center=capture_center, pursuer_label=pursuer_label,
                             state_names=state_names, units=units, title=title, tubes=tubes,
-                            frame_note=frame_note)
+                            frame_note=frame_note, obstacle=obstacle)
     return _save(fig, path, dpi)
 
 
@@ -602,7 +634,7 @@ def _shaded_faces(triangles, light=(0.4, -0.5, 0.75), box=None):
 
 def slices_figure(result, *, slices=None, surface=True, capture_radius=None, pursuer=None,
                   capture_center=None, pursuer_label="pursuer", state_names=None, units=None, level=0.0,
-                  title=None, style="set", frame_note=None, render_refine=None) -> Figure:
+                  title=None, style="set", frame_note=None, render_refine=None, obstacle=None) -> Figure:
     """The figure of :func:`plot_slices`, not written."""
     value = _check_result(result, (3,), "plot_slices")
     _, capture_radius, pursuer, capture_center, level, _ = _validate_common(
@@ -636,6 +668,9 @@ def slices_figure(result, *, slices=None, surface=True, capture_radius=None, pur
             m.set_norm(m.norm.__class__(vcenter=level, vmin=min(vlo, level - 1e-9), vmax=max(vhi, level + 1e-9)))
         _draw_set(ax, x, y, plane, level, fill=style == "set")
         handles = _draw_players(ax, grid, capture_radius, pursuer, capture_center, str(pursuer_label))
+        if obstacle is not None:
+            ob = _draw_obstacle(ax, x, y, slice_value(_check_obstacle(obstacle, grid), grid, at))
+            handles = ([ob] if ob is not None else []) + handles
         _frame(ax, grid, labels)
         ax.grid(True, lw=0.3, alpha=0.5)
         text = _angle_text(at) if _is_angle_axis(grid, 2) else f"{at:.3g}"
@@ -686,7 +721,7 @@ def slices_figure(result, *, slices=None, surface=True, capture_radius=None, pur
 
 def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None, pursuer=None,
                 capture_center=None, pursuer_label="pursuer", state_names=None, units=None, level=0.0,
-                title=None, style="set", frame_note=None, render_refine=None, dpi=110) -> Path:
+                title=None, style="set", frame_note=None, render_refine=None, obstacle=None, dpi=110) -> Path:
     """PNG of a 3-D result: slices at values of the third axis and an isosurface render.
 
     Parameters
@@ -714,7 +749,7 @@ def plot_slices(result, path, *, slices=None, surface=True, capture_radius=None,
     fig = slices_figure(result, slices=slices, surface=surface, capture_radius=capture_radius,
                         pursuer=pursuer, capture_center=capture_center, pursuer_label=pursuer_label,
                         state_names=state_names, units=units, level=level, title=title, style=style,
-                        frame_note=frame_note, render_refine=render_refine)
+                        frame_note=frame_note, render_refine=render_refine, obstacle=obstacle)
     return _save(fig, path, dpi)
 
 
