@@ -39,6 +39,7 @@ import warnings
 PROG = "hjreach"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141          # 128 + SIGPIPE, what a shell reports for a tool cut off by `head`
 
 
 class UsageError(Exception):
@@ -1153,6 +1154,12 @@ def main(argv=None) -> int:
     except (ValueError, TypeError, MemoryError) as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # the reader went away (`hjreach presets --json | head`): stop quietly, as Unix tools
+        # do on SIGPIPE; point stdout at devnull so the interpreter's final flush is silent too
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except OSError as exc:
         print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE

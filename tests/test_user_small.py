@@ -32,3 +32,16 @@ def test_compare_notes_other_frame_game_and_parameters():
     assert any("v1 2.0 vs 3.0" in n for n in params.notes)
     game = compare_results(_result(), _result(game="homicidal-chauffeur"))
     assert any("unlike things" in n for n in game.notes)
+
+
+def test_output_cut_off_by_the_reader_is_not_an_error():
+    """`hjreach presets --json | head`: the reader leaves early; no 'error: Broken pipe'."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    run = subprocess.run(f"{sys.executable} -m cli presets --json | true; echo $? ${{PIPESTATUS[0]}} >&2",
+                         shell=True, executable="/bin/bash", cwd=root, capture_output=True, text=True, timeout=120)
+    assert "error" not in run.stderr.lower()
+    assert run.stderr.split()[-1] in ("0", "141")       # 141 when the write came after the reader left
