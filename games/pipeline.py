@@ -441,6 +441,17 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
     result.values = None
     result.times = np.array([result.times[-1]])
     result.metadata["volume_change_last_interval"] = dict(from_s=check_time, to_s=T, relative=growth)
+    # the solve ran to the horizon (no tolerance), so its own "converged" flag is false; the
+    # run decides from the last interval and the boundary's speed at T, and records that, so
+    # that the file and the printed summary say the same thing
+    rate = result.metadata.get("boundary_rate")
+    still = rate is None or rate <= 0.1 * min(result.grid.spacing[:2])
+    converged = bool(math.isfinite(growth) and abs(growth) < 1e-3 and still)
+    result.metadata["converged"] = converged
+    result.metadata["convergence_check"] = dict(
+        converged=converged, volume_change_last_interval=growth, boundary_rate=rate,
+        rule="volume change below 0.1 % over the last interval and the boundary moving less than a tenth "
+             "of a cell per second at the horizon")
     files["result"] = str(result.save(out / "result.npz"))
     say(f"solved in {timings['solve']:.1f} s; wrote {files['result']}")
 
@@ -450,7 +461,10 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
     files["mesh"] = zs.path
     game = scenario.dynamics
     files["figure"] = str(plot_slices(result, out / "set.png", capture_radius=game.l, pursuer=(0.0, 0.0, 0.0),
-                                      title=f"{scenario.name}: two cars, tube to {T:g} s"))
+                                      title=f"{scenario.name}: two cars, tube to {T:g} s",
+                                      frame_note="pursuer's frame: (x, y) is the evader's position relative to "
+                                                 "the pursuer (at the origin, heading +x); psi = evader's heading "
+                                                 "- pursuer's heading"))
     timings["mesh_and_figures"] = time.perf_counter() - t0
     say(f"mesh volume {zs.measure:.4g} (watertight: {zs.watertight}); wrote {files['mesh']}, {files['figure']}")
 
@@ -465,7 +479,7 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
         files[f"validation_figure {kind}"] = str(plot_validation(rep, out / f"validation-{kind}.png"))
         say(f"validated with the {kind} pursuer in {rep.data['wall_time_s']:.1f} s")
     timings["validation"] = time.perf_counter() - t0
-    validation = {"result": files["result"], "pursuers": {k: r.to_dict() for k, r in reports.items()}}
+    validation = {"result_file": files["result"], "pursuers": {k: r.to_dict() for k, r in reports.items()}}
     vpath = out / "validation.json"
     data = json.dumps(validation, indent=2, default=_json_default).encode("utf-8")
     files["validation"] = str(hjreach.atomic_write(vpath, lambda fh: fh.write(data), suffix=".json.tmp"))
@@ -481,7 +495,7 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
                    scheme=settings.scheme, time_integrator=settings.time_integrator, cfl=settings.cfl),
         set=dict(volume=volume, mesh_volume=zs.measure, mesh_watertight=zs.watertight,
                  boundary_touch=meta["boundary_touch"], volume_change_last_interval=growth,
-                 volume_change_interval_s=[check_time, T]),
+                 volume_change_interval_s=[check_time, T], converged=meta["converged"]),
         validation={k: dict(inside={x: r.inside[x] for x in ("samples", "agree", "rate")},
                             outside={x: r.outside[x] for x in ("samples", "agree", "rate")})
                     for k, r in reports.items()},
@@ -518,7 +532,8 @@ def format_run_summary(summary: dict) -> str:
     a, b = st["volume_change_interval_s"]
     lines.append(f"set volume: {st['volume']:.4g} m^2 rad (node count); mesh {st['mesh_volume']:.4g}, "
                  f"watertight: {'yes' if st['mesh_watertight'] else 'NO'}; change from {a:g} s to {b:g} s: "
-                 f"{100 * st['volume_change_last_interval']:+.2f} %")
+                 f"{100 * st['volume_change_last_interval']:+.2f} %; tube converged by {b:g} s: "
+                 f"{'yes' if st.get('converged') else 'no'} (metadata.converged)")
     lines.append(f"boundary touch: {touch}")
     lines.append("validation (closed-loop simulation vs the optimal evader):")
     lines.extend("  " + line for line in summary["validation_table"].splitlines())

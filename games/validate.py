@@ -623,12 +623,15 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
             rep["min_distance_m"] = _stats([r[2] for r in rows])
             rep["capture_time_s"] = _stats(caps)
         rep["misses"] = misses
+        rep["misses_total"] = int(n - agree)
+        rep["misses_listed"] = len(misses)
         if obstacle is not None:
             rep["captures_through_obstacle"] = through_obstacle[side]
         side_reports[side] = rep
 
     data = dict(
-        result=meta.get("preset") or meta.get("game"),
+        result_name=meta.get("preset") or meta.get("game"),
+        result_file=None if path is None else str(path),
         game=game.name,
         parameters=game.parameters(),
         pursuer=dict(kind=pursuer, speed_mps=float(player.speed),
@@ -665,6 +668,11 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
                 hint = (" (inside the set but outside the capture circle, V < -margin: where the set is "
                         "thinner than the margin, give a smaller margin)")
             notes.append(f"only {found} {side} states found in the sampling band{hint}")
+    for side in ("inside", "outside"):
+        r = side_reports[side]
+        if r["misses_total"] > r["misses_listed"]:
+            notes.append(f"{side}: {r['misses_total']} disagreements, the first {r['misses_listed']} listed in "
+                         f"'misses' (max_misses={max_misses})")
     data["notes"] = notes
     if named:
         data["named"] = named_initial_conditions(result, game, pursuer=player, duration=long_duration, dt=dt,
@@ -705,7 +713,7 @@ def format_validation(report) -> str:
     d = report.to_dict() if isinstance(report, ValidationReport) else report
     s = d["settings"]
     p = d["pursuer"]
-    lines = [f"validation of {d['result']} ({d['game']}) with the {p['kind']} pursuer "
+    lines = [f"validation of {d.get('result_name', d.get('result'))} ({d['game']}) with the {p['kind']} pursuer "
              f"(v = {p['speed_mps']:g} m/s, turn bound {p['max_turn_rate_radps']:.4g} rad/s"
              + (f", mu = {p['friction']:g}" if p.get("friction") else "") + ")",
              f"  {s['samples']} samples per side, margin {s['margin']:g}, band {'inf' if s['band'] is None else format(s['band'], 'g')}, "
@@ -729,6 +737,11 @@ def format_validation(report) -> str:
             tc = "no capture" if m["capture_time_s"] is None else f"captured at {m['capture_time_s']:.2f} s"
             lines.append(f"  {side} miss at [{st}] (V = {m['value']:+.3f}): {tc}, "
                          f"closest {m['min_distance_m']:.3f} m")
+        total = d[side].get("misses_total", len(d[side]["misses"]))
+        if total > 5:
+            lines.append(f"  ... {total - 5} more {side} misses ({total} in all"
+                         + (f", {d[side]['misses_listed']} listed in the JSON report)" if "misses_listed" in d[side]
+                            else ")"))
     for row in d.get("named", []):
         v = "off the grid" if row["value"] is None else f"V = {row['value']:+.3f}"
         opt, pp = row["optimal"], row["pure_pursuit"]
