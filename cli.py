@@ -663,14 +663,17 @@ def _cmd_mesh(args) -> int:
     check_output_path(args.out, tuple(MESH_FORMATS if ndim == 3 else CONTOUR_FORMATS))
     summary = export_zero_set(result, args.out, level=args.level)
     data = summary.to_dict()
+    data["measure_unit"] = _volume_unit(result.metadata if isinstance(result.metadata, dict) else {})
     if args.json:
         _print_json(data)
         return 0
     unit = "volume" if ndim == 3 else "area"
     print(f"{summary.kind} of {args.result} at V = {args.level:g}: {summary.vertices} vertices"
           + (f", {summary.faces} faces" if ndim == 3 else f" in {summary.contours} contour(s)"))
-    print(f"  enclosed {unit}: {summary.measure:.6g} (grid cells with V <= {args.level:g}: "
-          f"{summary.grid_measure:.6g}; with boundary nodes halved: {summary.domain_measure:.6g})")
+    vu = _volume_unit(result.metadata if isinstance(result.metadata, dict) else {})
+    vu = f" {vu}" if vu else ""
+    print(f"  enclosed {unit}: {summary.measure:.6g}{vu} (grid cells with V <= {args.level:g}: "
+          f"{summary.grid_measure:.6g}{vu}; with boundary nodes halved: {summary.domain_measure:.6g}{vu})")
     print(f"  watertight: {'yes' if summary.watertight else 'NO'}")
     if summary.caps:
         caps = ", ".join(f"axis {c['axis']} {c['side']}" + (" (periodic seam)" if c.get("periodic_seam") else "")
