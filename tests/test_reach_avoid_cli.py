@@ -100,3 +100,19 @@ def test_bad_tables_refused(tmp_path, text, match):
 def test_bad_shape_option_is_one_line(tmp_path):
     r = _hj("solve", "hc-limited", "--obstacle", "box 1 2", "--out", tmp_path / "x.npz")
     assert r.returncode == 2 and "inline table" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_moving_obstacle_in_a_scenario_file_reaches_the_solver(tmp_path):
+    from games.presets import solve_scenario
+
+    f = tmp_path / "moving.toml"
+    f.write_text('preset = "hc-limited"\n[grid]\nshape = 41\n[solver]\nhorizon = 0.5\n'
+                 '[[obstacles]]\ntype = "ball"\ncenter = [0.5, 0.0]\nradius = 0.1\naxes = ["x", "y"]\n'
+                 'velocity = [-0.4, 0.0]\n')
+    sc = load_scenario_file(f).scenario
+    res = solve_scenario(sc, warn=False)
+    assert res.metadata["moving_obstacle"] is True and res.metadata["moving_target"] is False
+    assert res.metadata["scenario"]["obstacles"][0]["velocity"] == [-0.4, 0.0]
+    x, y = res.grid.coordinates()
+    # at the start of the game (time-to-go 0.5 s) the ball is centred at x = 0.5
+    assert np.all(res.value[np.hypot(x - 0.5, y) < 0.08] > 0)
