@@ -32,6 +32,8 @@ import math
 
 import numpy as np
 
+from hjreach.errors import InputError
+
 __all__ = ["POLICIES", "PlayPolicyError", "play_policy", "time_dependent", "fix_command",
            "suggested_times"]
 
@@ -39,7 +41,7 @@ __all__ = ["POLICIES", "PlayPolicyError", "play_policy", "time_dependent", "fix_
 POLICIES = ("auto", "time-dependent", "stationary")
 
 
-class PlayPolicyError(ValueError):
+class PlayPolicyError(InputError):
     """The result cannot steer the players as asked (the message names the fix)."""
 
 
@@ -85,11 +87,11 @@ def fix_command(result, path=None) -> str:
 def play_policy(result, policy: str = "auto", path=None) -> dict:
     """``{"time_dependent": bool, "reason": str, "forced": bool}`` for ``result``.
 
-    Raises :class:`PlayPolicyError` (a ValueError) when the policy asked for cannot be
+    Raises :class:`PlayPolicyError` (an :class:`hjreach.InputError`) when the policy asked for cannot be
     played, with a message that names the fix.
     """
     if policy not in POLICIES:
-        raise ValueError(f"policy must be one of {', '.join(POLICIES)}, got {policy!r}")
+        raise InputError(f"policy must be one of {', '.join(POLICIES)}, got {policy!r}")
     meta = result.metadata if isinstance(result.metadata, dict) else {}
     where = f"{path}" if path is not None else "the result"
     if time_dependent(result):

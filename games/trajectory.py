@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hjreach.errors import InputError, InputTypeError
+
 import hjreach
 
 from .play_policy import play_policy
@@ -60,7 +62,7 @@ class Trajectory:
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in TRAJECTORY_FORMATS:
-            raise ValueError(f"trajectory file must end in {' or '.join(TRAJECTORY_FORMATS)}, got {str(path)!r}")
+            raise InputError(f"trajectory file must end in {' or '.join(TRAJECTORY_FORMATS)}, got {str(path)!r}")
         if suffix == ".csv":
             buf = io.StringIO()
             writer = csv.writer(buf, lineterminator="\n")
@@ -95,15 +97,15 @@ def _check_state(result, state, names):
     try:
         x0 = np.array([float(v) for v in np.atleast_1d(state)], dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"state must be {len(names)} numbers ({', '.join(names)}), got {state!r}") from None
+        raise InputError(f"state must be {len(names)} numbers ({', '.join(names)}), got {state!r}") from None
     grid = result.grid
     if x0.size != grid.ndim or not np.all(np.isfinite(x0)):
-        raise ValueError(f"state must be {grid.ndim} finite numbers ({', '.join(names)}), got {state!r}")
+        raise InputError(f"state must be {grid.ndim} finite numbers ({', '.join(names)}), got {state!r}")
     for k in range(grid.ndim):
         if grid.periodic[k]:
             x0[k] = grid.lo[k] + (x0[k] - grid.lo[k]) % (grid.hi[k] - grid.lo[k])
         elif not grid.lo[k] <= x0[k] <= grid.hi[k]:
-            raise ValueError(f"state {names[k]} = {x0[k]:g} is outside the result's domain "
+            raise InputError(f"state {names[k]} = {x0[k]:g} is outside the result's domain "
                              f"[{grid.lo[k]:g}, {grid.hi[k]:g}]")
     return x0
 
@@ -156,10 +158,11 @@ def play_from_state(result, state, *, duration=None, dt=0.01, strategy="lookahea
         The result's file (named in a refusal).
     """
     from . import validate as _v
-    from .simulate import players_for, simulate_from_state
+    from .joint_play import make_play
+    from .simulate import simulate_from_state
 
     if not isinstance(result, hjreach.Result):
-        raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
+        raise InputTypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
     game = _v.game_from_result(result)
     names = list(game.state_names)
     x0 = _check_state(result, state, names)
@@ -167,15 +170,15 @@ def play_from_state(result, state, *, duration=None, dt=0.01, strategy="lookahea
     horizon = float(meta.get("horizon", np.asarray(result.times).ravel()[-1]))
     duration = 2.0 * horizon if duration is None else float(duration)
     if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration must be a number > 0 (s), got {duration!r}")
+        raise InputError(f"duration must be a number > 0 (s), got {duration!r}")
     dt = float(dt)
     if not (math.isfinite(dt) and 0 < dt <= duration):
-        raise ValueError(f"dt must be in (0, duration] s, got {dt!r}")
+        raise InputError(f"dt must be in (0, duration] s, got {dt!r}")
     info = play_policy(result, policy, path)
     mu = _v.result_friction(result, friction)
     player = _v.make_pursuer(pursuer, game, mu)
-    evader = players_for(game)[1]
-    play = _v._make_play(strategy, game, result, lookahead_s, time_dep=info["time_dependent"])
+    evader = game.players()[1]
+    play = make_play(strategy, game, result, lookahead_s, time_dep=info["time_dependent"])
     if hasattr(play, "reset"):
         play.reset()
     sim = simulate_from_state(game, x0, play.pursuer, play.evader, duration, dt, pursuer=player, evader=evader)

@@ -31,6 +31,8 @@ import math
 
 import numpy as np
 
+from .errors import InputError, InputTypeError
+
 from .grid import Grid
 
 __all__ = ["TimeVarying", "as_time_varying", "translating"]
@@ -53,21 +55,21 @@ class TimeVarying:
 
     def __init__(self, function=None, *, times=None, values=None):
         if function is not None and (times is not None or values is not None):
-            raise ValueError("give a function of the time-to-go or (times, values) samples, not both")
+            raise InputError("give a function of the time-to-go or (times, values) samples, not both")
         if function is None:
             if times is None or values is None:
-                raise ValueError("a time-varying set needs a function of the time-to-go or both times and values")
+                raise InputError("a time-varying set needs a function of the time-to-go or both times and values")
             t = np.asarray(times, dtype=np.float64).ravel()
             if t.size == 0 or not np.all(np.isfinite(t)) or np.any(t < 0) or np.any(np.diff(t) <= 0):
-                raise ValueError(f"times must be finite times-to-go >= 0 in increasing order, got {t.tolist()}")
+                raise InputError(f"times must be finite times-to-go >= 0 in increasing order, got {t.tolist()}")
             vals = [np.asarray(v, dtype=np.float64) for v in values]
             if len(vals) != t.size:
-                raise ValueError(f"values must have one array per time: {t.size} times, {len(vals)} arrays")
+                raise InputError(f"values must have one array per time: {t.size} times, {len(vals)} arrays")
             self.times, self.values = t, vals
             self.function = None
         else:
             if not callable(function):
-                raise TypeError(f"function must be callable f(tau) -> array, got {type(function).__name__}")
+                raise InputTypeError(f"function must be callable f(tau) -> array, got {type(function).__name__}")
             self.function = function
             self.times = self.values = None
 
@@ -91,15 +93,16 @@ class TimeVarying:
 
     def check(self, name: str, grid: Grid, horizon: float) -> None:
         """Evaluate at a few times up front: right shape, finite (a clear error before the solve)."""
-        for tau in sorted({0.0, 0.5 * horizon, horizon} | (set(self.times.tolist()) if self.times is not None else set())):
+        samples = set(self.times.tolist()) if self.times is not None else set()
+        for tau in sorted({0.0, 0.5 * horizon, horizon} | samples):
             try:
                 arr = self.at(tau)
             except Exception as exc:  # the user's function failed: say where
-                raise ValueError(f"{name}({tau:g}) raised {type(exc).__name__}: {exc}") from None
+                raise InputError(f"{name}({tau:g}) raised {type(exc).__name__}: {exc}") from None
             if arr.shape != grid.shape:
-                raise ValueError(f"{name} at time-to-go {tau:g} s has shape {arr.shape}, the grid {grid.shape}")
+                raise InputError(f"{name} at time-to-go {tau:g} s has shape {arr.shape}, the grid {grid.shape}")
             if not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name} at time-to-go {tau:g} s has non-finite values; use a signed distance")
+                raise InputError(f"{name} at time-to-go {tau:g} s has non-finite values; use a signed distance")
 
 
 def as_time_varying(value):
@@ -120,10 +123,10 @@ def translating(shape, horizon: float, velocity):
     """
     horizon = float(horizon)
     if not (math.isfinite(horizon) and horizon > 0):
-        raise ValueError(f"horizon must be a finite number > 0, got {horizon!r}")
+        raise InputError(f"horizon must be a finite number > 0, got {horizon!r}")
     vel = np.asarray(velocity, dtype=np.float64).ravel()
     if not np.all(np.isfinite(vel)):
-        raise ValueError(f"velocity must be finite, got {vel.tolist()}")
+        raise InputError(f"velocity must be finite, got {vel.tolist()}")
 
     def at(tau):
         return shape(vel * (horizon - tau))
@@ -141,7 +144,7 @@ def split(grid, target, obstacle, horizon, mode):
     """
     mt, mo = as_time_varying(target), as_time_varying(obstacle)
     if (mt is not None or mo is not None) and mode != "brt":
-        raise ValueError("a moving target or obstacle needs mode='brt' (a tube); a reach set (brs) has no "
+        raise InputError("a moving target or obstacle needs mode='brt' (a tube); a reach set (brs) has no "
                          "meaning for a set that changes with the time-to-go")
     try:
         h = float(horizon)

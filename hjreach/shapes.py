@@ -28,6 +28,8 @@ import math
 
 import numpy as np
 
+from .errors import InputError
+
 from . import targets as _targets
 from .moving import TimeVarying
 
@@ -53,12 +55,12 @@ def parse_inline(text: str, what: str = "set") -> dict:
 
     text = str(text).strip()
     if not text.startswith("{"):
-        raise ValueError(f"{what}: expected a TOML inline table like {{type = \"ball\", center = [0, 0], "
+        raise InputError(f"{what}: expected a TOML inline table like {{type = \"ball\", center = [0, 0], "
                          f"radius = 0.5, axes = [\"x\", \"y\"]}}, got {text!r}")
     try:
         return tomllib.loads(f"spec = {text}")["spec"]
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{what}: {text!r} is not a TOML inline table ({exc})") from None
+        raise InputError(f"{what}: {text!r} is not a TOML inline table ({exc})") from None
 
 
 def _axes(spec, grid, state_names, where):
@@ -71,17 +73,17 @@ def _axes(spec, grid, state_names, where):
     names = list(state_names) if state_names is not None else []
     for a in axes:
         if isinstance(a, bool):
-            raise ValueError(f"{where}: axes entries are state names or numbers, got {a!r}")
+            raise InputError(f"{where}: axes entries are state names or numbers, got {a!r}")
         if isinstance(a, str):
             if a not in names:
-                raise ValueError(f"{where}: unknown axis {a!r}; the state axes are {', '.join(names) or 'unnamed'}")
+                raise InputError(f"{where}: unknown axis {a!r}; the state axes are {', '.join(names) or 'unnamed'}")
             out.append(names.index(a))
         elif isinstance(a, (int, np.integer)) and 0 <= a < grid.ndim:
             out.append(int(a))
         else:
-            raise ValueError(f"{where}: axis {a!r} is not a state name or a number in 0..{grid.ndim - 1}")
+            raise InputError(f"{where}: axis {a!r} is not a state name or a number in 0..{grid.ndim - 1}")
     if len(set(out)) != len(out):
-        raise ValueError(f"{where}: axes repeat an axis: {axes!r}")
+        raise InputError(f"{where}: axes repeat an axis: {axes!r}")
     return tuple(out)
 
 
@@ -91,37 +93,37 @@ def _vector(spec, key, n, where):
     try:
         arr = np.array([float(v) for v in arr])
     except (TypeError, ValueError):
-        raise ValueError(f"{where}: {key} must be a list of numbers, got {value!r}") from None
+        raise InputError(f"{where}: {key} must be a list of numbers, got {value!r}") from None
     if arr.size == 1 and n > 1:
         arr = np.full(n, arr[0])
     if arr.size != n or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{where}: {key} must have {n} finite number(s) (one per axis used), got {value!r}")
+        raise InputError(f"{where}: {key} must have {n} finite number(s) (one per axis used), got {value!r}")
     return arr
 
 
 def _compile(spec, grid, state_names, game_target, where):
     """``(function of (tau, T) -> array, moving flag)`` for a spec."""
     if not isinstance(spec, dict):
-        raise ValueError(f"{where}: a set is a table with a 'type', got {spec!r}")
+        raise InputError(f"{where}: a set is a table with a 'type', got {spec!r}")
     kind = spec.get("type")
     if kind not in SHAPE_TYPES:
-        raise ValueError(f"{where}: type must be one of {', '.join(SHAPE_TYPES)}, got {kind!r}")
+        raise InputError(f"{where}: type must be one of {', '.join(SHAPE_TYPES)}, got {kind!r}")
     extra = sorted(set(spec) - {"type"} - set(SHAPE_TYPES[kind]))
     if extra:
-        raise ValueError(f"{where}: unknown key(s) {', '.join(extra)} for type {kind!r} "
+        raise InputError(f"{where}: unknown key(s) {', '.join(extra)} for type {kind!r} "
                          f"(allowed: {', '.join(SHAPE_TYPES[kind]) or 'none'})")
     missing = [k for k in _REQUIRED[kind] if k not in spec]
     if missing:
-        raise ValueError(f"{where}: type {kind!r} needs {', '.join(missing)}")
+        raise InputError(f"{where}: type {kind!r} needs {', '.join(missing)}")
     if kind == "game":
         if game_target is None:
-            raise ValueError(f"{where}: type 'game' (the game's own target) is not available here")
+            raise InputError(f"{where}: type 'game' (the game's own target) is not available here")
         arr = np.asarray(game_target, dtype=np.float64)
         return (lambda tau, T: arr), False
     if kind in ("union", "intersection"):
         sets = spec["sets"]
         if not isinstance(sets, list) or not sets:
-            raise ValueError(f"{where}: sets must be a non-empty list of tables")
+            raise InputError(f"{where}: sets must be a non-empty list of tables")
         parts = [_compile(s, grid, state_names, game_target, f"{where}.sets[{i}]") for i, s in enumerate(sets)]
         op = _targets.union if kind == "union" else _targets.intersection
         return (lambda tau, T: op(*[f(tau, T) for f, _ in parts])), any(m for _, m in parts)
@@ -138,7 +140,7 @@ def _compile(spec, grid, state_names, game_target, where):
         except (TypeError, ValueError):
             radius = math.nan
         if not (math.isfinite(radius) and radius > 0):
-            raise ValueError(f"{where}: radius must be a number > 0, got {spec['radius']!r}")
+            raise InputError(f"{where}: radius must be a number > 0, got {spec['radius']!r}")
 
         def draw(offset):
             return _targets.ball(grid, center=center + offset, radius=radius, axes=axes)
@@ -146,7 +148,7 @@ def _compile(spec, grid, state_names, game_target, where):
         lo, hi = _vector(spec, "lo", n, where), _vector(spec, "hi", n, where)
         bad = [axes[k] for k in range(n) if not lo[k] < hi[k]]
         if bad:
-            raise ValueError(f"{where}: box needs lo < hi on every axis, not so on axis {bad}")
+            raise InputError(f"{where}: box needs lo < hi on every axis, not so on axis {bad}")
 
         def draw(offset):
             return _targets.box(grid, lo=lo + offset, hi=hi + offset, axes=axes)
@@ -186,7 +188,7 @@ def build_set(spec, grid, *, state_names=None, horizon=None, game_target=None, w
     if not moving:
         return np.asarray(f(0.0, 0.0), dtype=np.float64)
     if horizon is None:
-        raise ValueError(f"{where}: a moving set needs the horizon")
+        raise InputError(f"{where}: a moving set needs the horizon")
     T = float(horizon)
 
     def at(tau):

@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError, InputTypeError
+
 from .result import Result, atomic_write
 
 __all__ = ["write_view", "view_figure"]
@@ -72,10 +74,10 @@ def _plotly():
 def _check_html(path):
     path = Path(path)
     if path.suffix.lower() not in (".html", ".htm"):
-        raise ValueError(f"view path must end in .html, got {str(path)!r}")
+        raise InputError(f"view path must end in .html, got {str(path)!r}")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
-        raise ValueError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
+        raise InputError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
     return path
 
 
@@ -102,13 +104,13 @@ def view_figure(result, *, level=0.0, slices=None, capture_radius=None, capture_
 
     go = _plotly()
     if not isinstance(result, Result):
-        raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
+        raise InputTypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
     ndim = result.grid.ndim
     if ndim not in (2, 3):
-        raise ValueError(f"the view draws 2-D or 3-D results, got a {ndim}-D result of shape {result.grid.shape}")
+        raise InputError(f"the view draws 2-D or 3-D results, got a {ndim}-D result of shape {result.grid.shape}")
     value = np.asarray(result.value, dtype=np.float64)
     if not np.all(np.isfinite(value)):
-        raise ValueError("result value has non-finite entries (nan or inf); cannot draw it")
+        raise InputError("result value has non-finite entries (nan or inf); cannot draw it")
     level = plotting._check_number("level", level)
     if capture_radius is not None:
         capture_radius = plotting._check_number("capture_radius", capture_radius, positive=True)
@@ -182,7 +184,8 @@ def view_figure(result, *, level=0.0, slices=None, capture_radius=None, capture_
     head = title if title is not None else plotting._default_title(result)
     sub = " · ".join(t for t in (measure_text, frame_note) if t)
     fig = go.Figure(data=traces)
-    fig.update_layout(title=dict(text=f"{html.escape(head, quote=False)}<br><sub>{html.escape(sub, quote=False)}</sub>"),
+    text = f"{html.escape(head, quote=False)}<br><sub>{html.escape(sub, quote=False)}</sub>"
+    fig.update_layout(title=dict(text=text),
                       legend=dict(x=0.0, y=1.0, bgcolor="rgba(255,255,255,0.8)"),
                       margin=dict(l=10, r=10, t=80, b=10), **layout)
     return fig

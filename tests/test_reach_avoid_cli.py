@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import hjreach
-from games.pipeline import load_scenario_file
+from games.scenario_file import load_scenario_file
 
 ROOT = Path(__file__).resolve().parents[1]
 FILE = ROOT / "games" / "scenarios" / "reach_avoid.toml"
@@ -103,7 +103,7 @@ def test_bad_shape_option_is_one_line(tmp_path):
 
 
 def test_moving_obstacle_in_a_scenario_file_reaches_the_solver(tmp_path):
-    from games.presets import solve_scenario
+    from games.scenario import solve_scenario
 
     f = tmp_path / "moving.toml"
     f.write_text('preset = "hc-limited"\n[grid]\nshape = 41\n[solver]\nhorizon = 0.5\n'
