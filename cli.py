@@ -12,8 +12,10 @@ Subcommands and the functions behind them:
 ``solve``     :func:`games.scenario.run_scenario` on a preset, a game or a TOML scenario file
 ``presets``   :data:`games.scenario.PRESETS`
 ``mesh``      :func:`hjreach.mesh.export_zero_set`
-``plot``      :func:`hjreach.plotting.plot_result`
+``plot``      :func:`hjreach.plotting.plot_result` / :func:`hjreach.plotting.plot_isochrones`
+``view``      :func:`hjreach.view.write_view` (interactive HTML)
 ``validate``  :func:`games.validate.validate_result`
+``simulate``  :func:`games.trajectory.play_from_state` (one run from a given state)
 ``pursuer``   :func:`wmr.equivalent.equivalent_pursuer`
 ``table``     :func:`wmr.equivalent.table_one`
 ``export``    :func:`hjreach.matlab.export_mat`
@@ -40,6 +42,7 @@ import warnings
 PROG = "hjreach"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141          # 128 + SIGPIPE, what a shell reports for a tool cut off by `head`
 
 
 class UsageError(Exception):
@@ -327,6 +330,18 @@ def _add_solve(subparsers):
     p.add_argument("--times", type=parse_times, help="extra output times (s), comma separated; keeps all")
     p.add_argument("--hitting-time", action="store_true", help="also store the time to capture per node")
     p.add_argument("--float32", action="store_true", help="store values in float32")
+    p.add_argument("--dissipation", choices=["global", "local", "locallocal"],
+                   help="Lax-Friedrichs dissipation: global (default), local, or local-local (ToolboxLS names)")
+    p.add_argument("--convergence-tol", dest="convergence_tol", type=positive("--convergence-tol"), metavar="TOL",
+                   help="stop once the largest change of V per second falls below TOL (the tube has converged)")
+    sets = p.add_argument_group(
+        "target and obstacles (shape tables as in scenario files, TOML inline syntax; axes by state name)")
+    sets.add_argument("--target", metavar="SHAPE", type=lambda t: _shape_option(t, "--target"),
+                      help='replace the capture set, e.g. --target \'{type = "box", lo = [-1, -1], hi = [1, 1], '
+                           'axes = ["x", "y"]}\' (types: ball, cylinder, box, union, intersection, complement, '
+                           'game = the capture set; velocity = [...] moves it)')
+    sets.add_argument("--obstacle", metavar="SHAPE", action="append", type=lambda t: _shape_option(t, "--obstacle"),
+                      help="states the pursuer may not enter (reach-avoid); repeat for several (their union)")
     add_game_options(p)
     s = p.add_argument_group("slipping pursuer (sets the pursuer's speed and turn bound)")
     s.add_argument("--pursuer-speed", type=positive("--pursuer-speed"), metavar="V",
@@ -335,6 +350,15 @@ def _add_solve(subparsers):
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_solve)
+
+
+def _shape_option(text, option):
+    from hjreach.shapes import parse_inline
+
+    try:
+        return parse_inline(text, option)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def scenario_from_args(args):
@@ -390,6 +414,11 @@ def scenario_from_args(args):
         overrides["time_integrator"] = f"rk{args.rk}"
     if getattr(args, "mode", None) is not None:
         overrides["mode"] = args.mode
+    for key in ("dissipation", "convergence_tol", "target"):
+        if getattr(args, key, None) is not None:
+            overrides[key] = getattr(args, key)
+    if getattr(args, "obstacle", None):
+        overrides["obstacles"] = tuple(scenario.obstacles) + tuple(args.obstacle)
     if overrides:
         scenario = scenario.replace(**overrides)
     if speed is not None:
@@ -431,9 +460,12 @@ def _cmd_solve(args) -> int:
         "pursuer_model": model,
         "grid": list(scenario.shape), "lo": list(scenario.lo), "hi": list(scenario.hi),
         "horizon_s": scenario.horizon, "mode": scenario.mode, "scheme": settings.scheme,
-        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
+        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "dissipation": settings.dissipation,
+        "obstacles": len(scenario.obstacles), "custom_target": scenario.target is not None,
+        "converged": meta.get("converged"), "final_time_s": meta.get("final_time"), "steps": meta["steps"],
         "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
-        "volume": result.volume(), "boundary_touch": meta["boundary_touch"], "out": str(path),
+        "volume": result.volume(), "volume_unit": _volume_unit(meta), "boundary_touch": meta["boundary_touch"],
+        "out": str(path),
     }
     if args.json:
         _print_json(summary)
@@ -448,11 +480,45 @@ def _cmd_solve(args) -> int:
           f"{' x '.join(f'[{a:g}, {b:g}]' for a, b in zip(scenario.lo, scenario.hi))}, "
           f"{'tube' if scenario.mode == 'brt' else 'set'} to {scenario.horizon:g} s, "
           f"{settings.scheme} + {settings.time_integrator}, cfl {settings.cfl:g}")
-    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s)")
-    print(f"  volume of the set: {summary['volume']:.6g}")
+    if scenario.target is not None or scenario.obstacles:
+        print(f"  target: {'custom' if scenario.target is not None else 'the capture set'}; "
+              f"obstacles: {len(scenario.obstacles)} (reach-avoid)" if scenario.obstacles else
+              "  target: custom; no obstacles")
+    stop = (f", converged at time-to-go {meta['final_time']:.4g} s (tolerance {scenario.convergence_tol:g} per s)"
+            if meta.get("converged") else "")
+    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s){stop}")
+    unit = _volume_unit(meta)
+    print(f"  {'area' if scenario.grid.ndim == 2 else 'volume'} of the set: {summary['volume']:.6g}"
+          + (f" {unit}" if unit else ""))
     print(f"  set touches the domain boundary: {touch}")
     print(f"  wrote {path}")
+    _note_play_policy(result, str(path))
     return 0
+
+
+def _volume_unit(meta):
+    """Unit of a result's set measure from its metadata (``m²·rad``; empty if unknown)."""
+    from hjreach.plotting import volume_unit
+
+    units = meta.get("units")
+    names = meta.get("state_names") or []
+    if isinstance(units, dict):
+        units = [units.get(n, "") for n in names]
+    return volume_unit(units or [])
+
+
+def _note_play_policy(result, path):
+    """After a solve: say on stderr when the result cannot steer validation or simulation."""
+    from games.play_policy import PlayPolicyError, play_policy
+
+    try:
+        play_policy(result, "auto", path)
+    except PlayPolicyError as exc:
+        text = str(exc).split("; solve again with output times: ")
+        fix = text[1].split(" (or validate")[0] if len(text) > 1 else ""
+        print(f"{PROG}: note: the tube is still growing at the horizon and {path} stores one time, so "
+              f"`validate` and `simulate` will refuse it; to play the game from it, solve with output times: {fix}",
+              file=sys.stderr)
 
 
 # --------------------------------------------------------------------------- presets
@@ -616,14 +682,17 @@ def _cmd_mesh(args) -> int:
     check_output_path(args.out, tuple(MESH_FORMATS if ndim == 3 else CONTOUR_FORMATS))
     summary = export_zero_set(result, args.out, level=args.level)
     data = summary.to_dict()
+    data["measure_unit"] = _volume_unit(result.metadata if isinstance(result.metadata, dict) else {})
     if args.json:
         _print_json(data)
         return 0
     unit = "volume" if ndim == 3 else "area"
     print(f"{summary.kind} of {args.result} at V = {args.level:g}: {summary.vertices} vertices"
           + (f", {summary.faces} faces" if ndim == 3 else f" in {summary.contours} contour(s)"))
-    print(f"  enclosed {unit}: {summary.measure:.6g} (grid cells with V <= {args.level:g}: "
-          f"{summary.grid_measure:.6g}; with boundary nodes halved: {summary.domain_measure:.6g})")
+    vu = _volume_unit(result.metadata if isinstance(result.metadata, dict) else {})
+    vu = f" {vu}" if vu else ""
+    print(f"  enclosed {unit}: {summary.measure:.6g}{vu} (grid cells with V <= {args.level:g}: "
+          f"{summary.grid_measure:.6g}{vu}; with boundary nodes halved: {summary.domain_measure:.6g}{vu})")
     print(f"  watertight: {'yes' if summary.watertight else 'NO'}")
     if summary.caps:
         caps = ", ".join(f"axis {c['axis']} {c['side']}" + (" (periodic seam)" if c.get("periodic_seam") else "")
@@ -636,9 +705,26 @@ def _cmd_mesh(args) -> int:
 # --------------------------------------------------------------------------- plot
 
 
+def _obstacle_for_figure(result):
+    """The result's obstacle as an array for figures (a moving one at the horizon), or None."""
+    from games.reach_avoid import result_obstacle
+
+    try:
+        obstacle = result_obstacle(result)
+    except ValueError:
+        return None
+    if obstacle is None:
+        return None
+    if hasattr(obstacle, "at"):
+        meta = result.metadata if isinstance(result.metadata, dict) else {}
+        obstacle = obstacle.at(float(meta.get("horizon", result.times[-1])))
+    return obstacle
+
+
 def _markers(result):
-    """Plot markers of the result's game (:meth:`games.base.Game.plot_markers`), or none
-    for a result of no registered game."""
+    """Plot markers of the result's game (:meth:`games.base.Game.plot_markers`: capture radius,
+    the frame owner's pose and label, and ``frame_note``), or none for a result of no
+    registered game."""
     from games.validate import game_from_result
     from hjreach.errors import InputError
 
@@ -660,6 +746,11 @@ def _add_plot(subparsers):
                    help="3-D: third-axis values, comma separated, e.g. 0,0.5pi,pi (at most 9)")
     p.add_argument("--no-surface", action="store_true", help="3-D: leave out the isosurface render")
     p.add_argument("--level", type=lambda t: parse_number(t, "--level"), default=0.0, help="set level (default 0)")
+    p.add_argument("--style", choices=["auto", "set", "value", "isochrones"], default="auto",
+                   help="set: the set filled; value: a colour map of V with the set's boundary; isochrones "
+                        "(2-D, needs --hitting-time at solve): lines of equal time to capture and the tube at "
+                        "each stored time; auto (default): isochrones when the result stores hitting times, "
+                        "else set")
     p.add_argument("--title", help="figure title")
     p.set_defaults(func=_cmd_plot)
 
@@ -672,13 +763,77 @@ def _cmd_plot(args) -> int:
     ndim = result.grid.ndim
     if ndim not in (2, 3):
         raise UsageError(f"plot: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
-    options = dict(_markers(result), level=args.level, title=args.title)
+    options = dict(_markers(result), title=args.title, obstacle=_obstacle_for_figure(result))
+    style = args.style
+    if style == "auto":
+        style = "isochrones" if ndim == 2 and result.hit_time is not None else "set"
+    if style == "isochrones":
+        if ndim != 2:
+            raise UsageError("plot: --style isochrones draws 2-D results; for a 3-D result use set or value")
+        if result.hit_time is None:
+            raise UsageError(f"plot: --style isochrones needs hitting times, which {args.result!r} does not store: "
+                             "solve again with --hitting-time (and --times T1,T2,... for the tubes)")
+        if args.level != 0.0:
+            raise UsageError("plot: --level does not apply to --style isochrones (the set is V <= 0)")
+        from hjreach.plotting import plot_isochrones
+
+        path = plot_isochrones(result, args.out, **options)
+        print(f"wrote {path} (time to capture: isochrones of the hitting time"
+              + (", and the tube at each stored time)" if result.values is not None else ")"))
+        return 0
+    options.update(level=args.level, style=style)
     if ndim == 3:
         options.update(slices=args.slices, surface=not args.no_surface)
     elif args.slices is not None or args.no_surface:
         raise UsageError("plot: --slices and --no-surface apply to 3-D results; this result is 2-D")
     path = plot_result(result, args.out, **options)
     print(f"wrote {path}")
+    return 0
+
+
+# --------------------------------------------------------------------------- view
+
+
+def _add_view(subparsers):
+    p = subparsers.add_parser(
+        "view", help="write an interactive 3-D view of a result (one HTML file, works offline)",
+        description="Write a self-contained HTML page (plotly, embedded: no server, no network) that shows "
+                    "the set's boundary, slices coloured by V and the capture cylinder of a 3-D result, "
+                    "rotating in a browser; a 2-D result is shown as a colour map with the set's boundary "
+                    "and, when stored, the isochrones of the time to capture. Needs plotly "
+                    "(pip install \"hjreach[view]\").")
+    p.add_argument("result", help="result file (.npz)")
+    p.add_argument("--out", required=True, help="page to write (.html)")
+    p.add_argument("--slices", type=lambda t: [parse_number(x, "--slices") for x in t.split(",") if x.strip()],
+                   help="3-D: third-axis values of the slice planes, e.g. 0,0.5pi,pi (default 0, pi/2, pi, 3pi/2)")
+    p.add_argument("--level", type=lambda t: parse_number(t, "--level"), default=0.0, help="set level (default 0)")
+    p.add_argument("--title", help="page title")
+    p.set_defaults(func=_cmd_view)
+
+
+def _cmd_view(args) -> int:
+    result = load_result(args.result)
+    check_output_path(args.out, (".html", ".htm"))
+    try:
+        from hjreach.view import write_view
+
+        import plotly  # noqa: F401
+    except ImportError:
+        raise UsageError("view needs plotly, which is not installed: pip install \"hjreach[view]\"") from None
+    ndim = result.grid.ndim
+    if ndim not in (2, 3):
+        raise UsageError(f"view: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
+    if ndim == 2 and args.slices is not None:
+        raise UsageError("view: --slices applies to 3-D results; this result is 2-D")
+    markers = _markers(result)
+    options = dict(level=args.level, title=args.title, frame_note=markers.get("frame_note"))
+    if "capture_radius" in markers:
+        options["capture_radius"] = markers["capture_radius"]
+    if ndim == 3:
+        options["slices"] = args.slices
+    path = write_view(result, args.out, **options)
+    size = os.path.getsize(path) / 1e6
+    print(f"wrote {path} ({size:.1f} MB, self-contained: open it in a browser, no server needed)")
     return 0
 
 
@@ -716,6 +871,11 @@ def _add_validate(subparsers):
     p.add_argument("--inside-play", choices=["value", "hit-time"], default="value",
                    help="inside states: steer by the value (default) or play the minimum-time game on "
                         "the hitting time (needs a result solved with --hitting-time)")
+    p.add_argument("--play", choices=["auto", "time-dependent", "stationary"], default="auto",
+                   help="the players' feedback: time-dependent steers by V(., T - t) from the stored times; "
+                        "stationary steers by V(., T) throughout (optimal only for a converged tube); auto "
+                        "(default): time-dependent when times are stored, stationary when the tube had "
+                        "converged, else refuse and print the solve command that stores the times")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="draw a few trajectories")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -739,12 +899,18 @@ def _cmd_validate(args) -> int:
     if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
         raise UsageError(f"validate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
                          "does not record one: give --friction MU")
+    from games.play_policy import PlayPolicyError, play_policy
+
+    try:
+        play_policy(result, args.play, args.result)      # refuse before any simulation
+    except PlayPolicyError as exc:
+        raise UsageError(f"validate: {exc}") from None
     progress, close = _count_bar(args.quiet, f"validate {args.pursuer}")
     try:
         report = validate_result(result, pursuer=args.pursuer, samples=args.samples, margin=args.margin,
                                  band=args.band, seed=args.seed, dt=args.dt, long_factor=args.long_factor,
                                  friction=args.friction, strategy=args.strategy, inside_play=inside_play,
-                                 progress=progress)
+                                 progress=progress, policy=args.play, path=args.result)
     finally:
         close()
     if args.plot is not None:
@@ -755,6 +921,74 @@ def _cmd_validate(args) -> int:
         print(format_validation(report))
         if args.plot is not None:
             print(f"  wrote {args.plot}")
+    return 0
+
+
+# --------------------------------------------------------------------------- simulate
+
+
+def _add_simulate(subparsers):
+    from games.validate import PURSUERS, STRATEGIES
+
+    p = subparsers.add_parser(
+        "simulate", help="play the game from a state you give; write the trajectory and a figure",
+        description="Play the game from the game state --state (the result's coordinates and frame, e.g. "
+                    "x,y,psi for two cars), both players steering by the value function, until capture or "
+                    "--duration; write the trajectory (CSV or JSON: time, both players' world poses, the "
+                    "game state, V and the distance) and optionally a figure. The feedback follows the same "
+                    "rule as validate (--play).")
+    p.add_argument("result", help="result file (.npz)")
+    p.add_argument("--state", required=True,
+                   type=lambda t: [parse_number(x, "--state") for x in t.split(",") if x.strip()],
+                   help="initial game state, comma separated (pi allowed), e.g. --state=3,0,pi")
+    p.add_argument("--out", required=True, help="trajectory file (.csv or .json)")
+    p.add_argument("--plot", metavar="FILE.png", help="also draw the run")
+    p.add_argument("--duration", type=positive("--duration"), help="longest run, s (default twice the horizon)")
+    p.add_argument("--dt", type=positive("--dt"), default=0.01, help="simulation step, s (default 0.01)")
+    p.add_argument("--pursuer", choices=PURSUERS, default="kinematic", help="pursuer model (default kinematic)")
+    p.add_argument("--friction", type=positive("--friction"), help="friction of the slipping robot")
+    p.add_argument("--strategy", choices=list(STRATEGIES), default="lookahead",
+                   help="how the players use the value function (default lookahead)")
+    p.add_argument("--play", choices=["auto", "time-dependent", "stationary"], default="auto",
+                   help="the players' feedback (as for validate)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _cmd_simulate(args) -> int:
+    from games.play_policy import PlayPolicyError
+    from games.trajectory import TRAJECTORY_FORMATS, play_from_state, plot_trajectory
+    from games.validate import game_from_result, result_friction
+
+    result = load_result(args.result)
+    check_output_path(args.out, TRAJECTORY_FORMATS)
+    if args.plot is not None:
+        check_output_path(args.plot, ".png", "--plot")
+    game_from_result(result)
+    if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
+        raise UsageError(f"simulate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
+                         "does not record one: give --friction MU")
+    try:
+        traj = play_from_state(result, args.state, duration=args.duration, dt=args.dt, strategy=args.strategy,
+                               pursuer=args.pursuer, friction=args.friction, policy=args.play, path=args.result)
+    except PlayPolicyError as exc:
+        raise UsageError(f"simulate: {exc}") from None
+    out = traj.write(args.out)
+    fig = plot_trajectory(traj, result, args.plot, frame_note=_markers(result).get("frame_note")) \
+        if args.plot is not None else None
+    s = traj.summary
+    if args.json:
+        _print_json(dict(s, out=str(out), plot=str(fig) if fig else None))
+        return 0
+    st = ", ".join(f"{n} = {v:.4g}" for n, v in zip(s["state_names"], s["state0"]))
+    print(f"{s['game']} from {st}: V(x0, T) = {s['value0']:+.4f}, predicted {s['predicted']} "
+          f"(T = {s['horizon_s']:g} s)")
+    print(f"  play: {s['play']['policy']} ({s['play']['reason']})")
+    if s["captured"]:
+        print(f"  captured at {s['capture_time_s']:.3f} s")
+    else:
+        print(f"  not captured in {s['duration_s']:g} s; closest approach {s['min_distance_m']:.3f} m")
+    print(f"  wrote {out} ({len(traj.columns['t_s'])} samples)" + (f" and {fig}" if fig else ""))
     return 0
 
 
@@ -913,7 +1147,8 @@ def _cmd_compare(args) -> int:
 # --------------------------------------------------------------------------- entry point
 
 #: Functions that add one subcommand each to the subparsers.
-SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_validate, _add_pursuer,
+SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_view, _add_validate, _add_simulate,
+               _add_pursuer,
                _add_table, _add_export, _add_compare]
 
 
@@ -951,6 +1186,12 @@ def main(argv=None) -> int:
             raise
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # the reader went away (`hjreach presets --json | head`): stop quietly, as Unix tools
+        # do on SIGPIPE; point stdout at devnull so the interpreter's final flush is silent too
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except OSError as exc:
         print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE
