@@ -25,6 +25,7 @@ from hjreach.result import json_default as _json_default
 from .base import get_game
 from .presets import RUN_JOB
 from .pursuers import PURSUERS, with_slipping_pursuer
+from .play_policy import suggested_times
 from .scenario import get_preset, run_scenario
 
 __all__ = ["RUN_DEFAULTS", "default_run_scenario", "run_pipeline", "format_run_summary"]
@@ -135,22 +136,40 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
     files = {}
     timings = {}
 
-    # 1. solve (two output times: the last second shows whether the tube has converged)
+    # 1. solve (output times over the horizon: the last interval shows whether the tube has
+    # converged; if it has not, the times stay in the file so that validation can play the
+    # time-dependent feedback, see games.play_policy)
     T = scenario.horizon
     t0 = time.perf_counter()
     check_time = T - min(1.0, 0.25 * T)
+    out_times = sorted({round(t, 12) for t in suggested_times(T)} | {check_time})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DomainClippingWarning)
         result = run_scenario(scenario, settings=settings, pursuer_model=pursuer_model, progress=progress,
-                              times=[check_time, T], keep="all", hitting_time=True)
+                              times=out_times, keep="all", hitting_time=True)
     timings["solve"] = time.perf_counter() - t0
     cell = result.grid.cell_volume
-    vol_before = float(np.count_nonzero(result.values[-2] <= 0)) * cell
+    k_check = int(np.argmin(np.abs(np.asarray(result.times) - check_time)))
+    vol_before = float(np.count_nonzero(result.values[k_check] <= 0)) * cell
     volume = result.volume()
     growth = (volume - vol_before) / vol_before if vol_before > 0 else math.nan
+    full_values, full_times = result.values, result.times
     result.values = None
     result.times = np.array([result.times[-1]])
     result.metadata["volume_change_last_interval"] = dict(from_s=check_time, to_s=T, relative=growth)
+    # the solve ran to the horizon (no tolerance), so its own "converged" flag is false; the
+    # run decides from the last interval and the boundary's speed at T, and records that, so
+    # that the file and the printed summary say the same thing
+    rate = result.metadata.get("boundary_rate")
+    still = rate is None or rate <= 0.1 * min(result.grid.spacing[:2])
+    converged = bool(math.isfinite(growth) and abs(growth) < 1e-3 and still)
+    result.metadata["converged"] = converged
+    if not converged:                    # keep the tube over time: play must follow it
+        result.values, result.times = full_values, full_times
+    result.metadata["convergence_check"] = dict(
+        converged=converged, volume_change_last_interval=growth, boundary_rate=rate,
+        rule="volume change below 0.1 % over the last interval and the boundary moving less than a tenth "
+             "of a cell per second at the horizon")
     files["result"] = str(result.save(out / "result.npz"))
     say(f"solved in {timings['solve']:.1f} s; wrote {files['result']}")
 
@@ -175,7 +194,7 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
         files[f"validation_figure {kind}"] = str(plot_validation(rep, out / f"validation-{kind}.png"))
         say(f"validated with the {kind} pursuer in {rep.data['wall_time_s']:.1f} s")
     timings["validation"] = time.perf_counter() - t0
-    validation = {"result": files["result"], "pursuers": {k: r.to_dict() for k, r in reports.items()}}
+    validation = {"result_file": files["result"], "pursuers": {k: r.to_dict() for k, r in reports.items()}}
     vpath = out / "validation.json"
     data = json.dumps(validation, indent=2, default=_json_default).encode("utf-8")
     files["validation"] = str(hjreach.atomic_write(vpath, lambda fh: fh.write(data), suffix=".json.tmp"))
@@ -193,7 +212,7 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
                    scheme=settings.scheme, time_integrator=settings.time_integrator, cfl=settings.cfl),
         set=dict(volume=volume, mesh_volume=zs.measure, mesh_watertight=zs.watertight,
                  boundary_touch=meta["boundary_touch"], volume_change_last_interval=growth,
-                 volume_change_interval_s=[check_time, T]),
+                 volume_change_interval_s=[check_time, T], converged=meta["converged"]),
         validation={k: dict(inside={x: r.inside[x] for x in ("samples", "agree", "rate")},
                             outside={x: r.outside[x] for x in ("samples", "agree", "rate")})
                     for k, r in reports.items()},
@@ -232,7 +251,8 @@ def format_run_summary(summary: dict) -> str:
     a, b = st["volume_change_interval_s"]
     lines.append(f"set volume: {st['volume']:.4g} m^2 rad (node count); mesh {st['mesh_volume']:.4g}, "
                  f"watertight: {'yes' if st['mesh_watertight'] else 'NO'}; change from {a:g} s to {b:g} s: "
-                 f"{100 * st['volume_change_last_interval']:+.2f} %")
+                 f"{100 * st['volume_change_last_interval']:+.2f} %; tube converged by {b:g} s: "
+                 f"{'yes' if st.get('converged') else 'no'} (metadata.converged)")
     lines.append(f"boundary touch: {touch}")
     lines.append("validation (closed-loop simulation vs the optimal evader):")
     lines.extend("  " + line for line in summary["validation_table"].splitlines())

@@ -32,12 +32,26 @@ name a preset or a game.  Angles may be written as strings with ``pi`` (``"2pi"`
 
     [solver]
     horizon = 3.0                  # s
+    dissipation = "global"         # Lax-Friedrichs: global, local, locallocal
+    convergence_tol = 0.001        # optional: stop once V changes less than this per second
     mode = "brt"                   # "brt" (tube) or "brs" (set)
     scheme = "weno5"               # upwind1, eno2, eno3, weno5
     time_integrator = "rk3"        # rk1, rk2, rk3
     cfl = 0.75
 
-Unknown tables or keys are refused with an error naming them.
+    [target]                       # optional: replaces the game's capture set (hjreach.shapes)
+    type = "union"
+    sets = [{type = "game"}, {type = "ball", center = [0, -0.5], radius = 0.1, axes = ["x", "y"]}]
+
+    [[obstacles]]                  # optional, repeatable: states the pursuer may not enter
+    type = "box"                   # ball, cylinder, box, union, intersection, complement
+    lo = [1.0, -0.5]
+    hi = [1.5, 0.5]
+    axes = ["x", "y"]              # state axes by name or number
+    velocity = [0.0, 0.2]          # optional: moves in real time from where it starts
+
+Unknown tables or keys are refused with an error naming them.  ``scenarios/reach_avoid.toml``
+is a complete reach-avoid example.
 """
 from __future__ import annotations
 
@@ -57,9 +71,10 @@ __all__ = ["EXAMPLE", "ScenarioFile", "load_scenario_file"]
 #: The example scenario file shipped with the package.
 EXAMPLE = Path(__file__).resolve().parent / "scenarios" / "example.toml"
 
-_FILE_KEYS = {"name", "preset", "game", "description", "parameters", "pursuer", "grid", "solver"}
+_FILE_KEYS = {"name", "preset", "game", "description", "parameters", "pursuer", "grid", "solver", "target",
+              "obstacles"}
 _GRID_KEYS = {"lo", "hi", "shape", "periodic"}
-_SOLVER_KEYS = {"horizon", "mode", "scheme", "time_integrator", "rk", "cfl"}
+_SOLVER_KEYS = {"horizon", "mode", "scheme", "time_integrator", "rk", "cfl", "dissipation", "convergence_tol"}
 _PURSUER_KEYS = {"speed_mps", "friction", "method"}
 
 
@@ -168,9 +183,19 @@ def load_scenario_file(path) -> ScenarioFile:
         if isinstance(rk, bool) or rk not in orders:
             raise InputError(f"{where}: solver.rk must be {', '.join(map(str, sorted(orders)))}, got {rk!r}")
         overrides["time_integrator"] = orders[rk]
-    for key in ("horizon", "mode", "scheme", "time_integrator"):
+    for key in ("horizon", "mode", "scheme", "time_integrator", "dissipation", "convergence_tol"):
         if key in solver:
             overrides[key] = solver[key]
+    if "target" in data:
+        if not isinstance(data["target"], dict):
+            raise InputError(f"{where}: [target] must be a table (type = ..., see hjreach.shapes), got "
+                             f"{data['target']!r}")
+        overrides["target"] = data["target"]
+    if "obstacles" in data:
+        obs = data["obstacles"]
+        if not isinstance(obs, list) or not all(isinstance(o, dict) for o in obs):
+            raise InputError(f"{where}: obstacles must be [[obstacles]] tables (type = ..., see hjreach.shapes)")
+        overrides["obstacles"] = tuple(obs)
     for key in ("name", "description"):
         if key in data:
             overrides[key] = str(data[key])
