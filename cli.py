@@ -941,7 +941,7 @@ def _add_simulate(subparsers):
     p = subparsers.add_parser(
         "simulate", help="play the game from a state you give; write the trajectory and a figure",
         description="Play the game from the game state --state (the result's coordinates and frame, e.g. "
-                    "x,y,psi for two cars), both players steering by the value function, until capture or "
+                    "x,y,psi), both players steering by the value function, until capture or "
                     "--duration; write the trajectory (CSV or JSON: time, both players' world poses, the "
                     "game state, V and the distance) and optionally a figure. The feedback follows the same "
                     "rule as validate (--play).")
