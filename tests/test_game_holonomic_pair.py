@@ -127,7 +127,8 @@ def test_python_api_matches_the_exact_tube():
 @pytest.fixture(scope="module")
 def solved(tmp_path_factory):
     path = tmp_path_factory.mktemp("holo") / "holo.npz"
-    assert main(["solve", "holonomic-pair", "--ve", "0.4", "--out", str(path), "--hitting-time", "--quiet"]) == 0
+    assert main(["solve", "holonomic-pair", "--ve", "0.4", "--out", str(path), "--hitting-time", "--quiet",
+                 "--times", "0.25,0.5,0.75,1"]) == 0         # the tube grows: validate plays on V(., T - t)
     return path
 
 
