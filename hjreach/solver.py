@@ -22,10 +22,11 @@ from numba import njit, prange
 from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
+from .guard import STEP_LIMIT, SolveError, StepGuard, check_dynamics, feasibility
 from .kernels import bound_kernel, stage_kernel
 from .result import Result
 
-__all__ = ["SolverSettings", "solve", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES"]
+__all__ = ["SolverSettings", "solve", "SolveError", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES"]
 
 #: Registry of TVD Runge-Kutta integrators (Shu-Osher form): name -> order.
 TIME_INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3}
@@ -34,7 +35,7 @@ TIME_INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3}
 DISSIPATIONS = {"global": 0, "local": 1, "locallocal": 2}
 MODES = ("brt", "brs")
 DTYPES = ("float64", "float32")
-_STEP_LIMIT = 10_000_000
+_STEP_LIMIT = STEP_LIMIT
 
 
 def _choice(name, value, allowed):
@@ -318,11 +319,13 @@ class _Stepper:
         K, Y = bufs
         if self.fixed_bound:
             bound = self.cfl_bound()
+            self.last_bound = bound
             dt = self.settings.cfl / bound if bound > 0 else np.inf
             dt = min(dt, dt_max)
             self.rate(V, K, True, V, dt, 0.0, 1.0)  # K = V + dt L(V) in the same pass
         else:
             bound = self.rate(V, K)
+            self.last_bound = bound
             dt = self.settings.cfl / bound if bound > 0 else np.inf
             dt = min(dt, dt_max)
             _axpy(V, K, dt)  # K = V + dt L(V)
@@ -357,7 +360,7 @@ class _Stepper:
 
 def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacle=None, times=None,
           keep="last", convergence_tol=None, hitting_time=False, progress=None, metadata=None,
-          max_steps=_STEP_LIMIT):
+          max_steps=None, force=False):
     """Compute a backward reachable tube or set.
 
     Parameters
@@ -389,8 +392,19 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         Called after every step.
     metadata : dict, optional
         Merged into the result's metadata (``game``, ``parameters``, ...).
-    max_steps : int
-        Guard against runaway solves.
+    max_steps : int, optional
+        Stop with :class:`hjreach.SolveError` after this many steps (default
+        :data:`hjreach.guard.STEP_LIMIT`, none when ``force``).
+    force : bool
+        Go on even when the up-front estimate (steps from the CFL bound at ``tau = 0``,
+        memory with the kept snapshots) exceeds its limits (see :mod:`hjreach.guard`).
+
+    Raises
+    ------
+    SolveError
+        Before the solve: the game's functions fail the spot checks, or the estimate is
+        beyond the limits.  During it: non-finite values, a non-finite or zero CFL bound,
+        or unstable growth (the message names the step, ``tau``, ``dt`` and the node).
 
     Returns
     -------
@@ -399,12 +413,13 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     settings, horizon, target, obstacle, convergence_tol = _validate(
         grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol)
     out_times = _output_times(times, horizon)
-    grid.check_memory(settings.dtype)
+    max_steps = _preflight_memory(grid, settings, out_times, keep, hitting_time, max_steps, force)
 
     t_compile = time.perf_counter()
     stepper = _Stepper(grid, dynamics, settings, mode, order=internal_order(grid))
     stepper.warm_up()
     compile_time = time.perf_counter() - t_compile
+    guard = _preflight(grid, dynamics, stepper, target, obstacle, settings, horizon, out_times, force)
 
     V = stepper.to_internal(target)
     bufs = (np.empty_like(V), np.empty_like(V))
@@ -428,9 +443,11 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     for t_out in out_times:
         while tau < t_out * (1 - 1e-14):
             if steps >= max_steps:
-                raise RuntimeError(f"solve stopped after max_steps={max_steps} steps at tau={tau}")
+                raise SolveError(f"solve stopped after max_steps={max_steps} steps at tau = {tau:.6g} s of "
+                                 f"{horizon:g} s (nothing was written)")
             remaining = t_out - tau
             new, dt, spare = stepper.step(V, bufs, remaining)
+            guard.bound(stepper.last_bound, steps + 1, tau, dt)
             if dt >= remaining * (1 - 1e-12):
                 dt = remaining
             if post_step:  # obstacle, hitting time, largest change: one pass, only when asked for
@@ -439,12 +456,15 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
             V = new
             tau = t_out if dt == remaining else tau + dt
             steps += 1
+            guard.values(V, steps, tau, dt)
             dt_min, dt_max_seen = min(dt_min, dt), max(dt_max_seen, dt)
             if progress is not None:
                 progress(tau, horizon, steps)
             if convergence_tol is not None and change / dt < convergence_tol:
                 converged = True
                 break
+        if steps:
+            guard.values(V, steps, tau, dt, force=True)
         if keep == "all":
             kept.append(stepper.to_game(V))
             kept_times.append(tau)
@@ -484,6 +504,34 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         hit_time=stepper.to_game(hit) if hit is not None else None,
         metadata=meta,
     )
+
+
+def _preflight_memory(grid, settings, out_times, keep, hitting_time, max_steps, force):
+    """Memory estimate (before compiling) and the step limit of the loop."""
+    feasibility(grid, settings.dtype, None, settings.cfl, None, kept=len(out_times) + 1 if keep == "all" else 0,
+                hitting_time=hitting_time, force=force)
+    if max_steps is None:
+        return math.inf if force else _STEP_LIMIT
+    if isinstance(max_steps, bool) or not float(max_steps).is_integer() or max_steps < 1:
+        raise ValueError(f"max_steps must be an integer >= 1, got {max_steps!r}")
+    return int(max_steps)
+
+
+def _preflight(grid, dynamics, stepper, target, obstacle, settings, horizon, out_times, force):
+    """Spot checks of the game's functions, the step estimate from the CFL bound at tau = 0,
+    and the guard the loop calls (see :mod:`hjreach.guard`)."""
+    check_dynamics(grid, dynamics)
+    for name, arr in (("target", target), ("obstacle", obstacle)):
+        if arr is not None and settings.dtype == "float32" and np.abs(arr).max() > np.finfo(np.float32).max:
+            raise SolveError(f"{name} values reach {np.abs(arr).max():.3g}, beyond the float32 range "
+                             f"({np.finfo(np.float32).max:.3g}): use float64 or a smaller domain")
+    if stepper.fixed_bound:
+        bound = stepper.cfl_bound()
+    else:  # one unfused stage on the target measures the bound
+        v0 = stepper.to_internal(target)
+        bound = stepper.rate(v0, np.empty_like(v0))
+    feasibility(grid, settings.dtype, horizon, settings.cfl, bound, force=force, outputs=len(out_times))
+    return StepGuard(grid, stepper.order, target, obstacle, settings.cfl, names=dynamics.state_names)
 
 
 def _version():
