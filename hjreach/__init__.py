@@ -12,6 +12,10 @@ Quick start::
 """
 __version__ = "0.1.0"
 
+from . import numba_cache as _numba_cache  # noqa: E402
+
+_numba_cache.install()  # before any cached function below is defined (see hjreach.numba_cache)
+
 from . import targets  # noqa: E402
 from .dynamics import Dynamics  # noqa: E402
 from .grid import Grid  # noqa: E402

@@ -49,27 +49,15 @@ internal axis) is hoisted out of the loop.
 from __future__ import annotations
 
 import inspect
-import os
 
 from . import stencils
 from .codegen import load_generated_module, source_hash
 
 __all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION"]
 
-# Numba's OpenMP threading layer (GNU libgomp on Linux) decides how a worker thread waits
-# between parallel regions: spinning (``OMP_WAIT_POLICY=ACTIVE``), sleeping at once
-# (``PASSIVE``) or spinning ``GOMP_SPINCOUNT`` times and then sleeping (libgomp's default,
-# 300000).  A solve runs a few regions per time step (5-15 ms each at 101^3).  Measured on a
-# 2-core virtual machine, Air3D 101^3 RK3 with 2 threads, ms per step: idle machine, passive
-# 22-24, spin count 50000 20-22.6, active 23-25; with two other busy processes, passive
-# 35-38 and 50000 spins 35.5-38.8 in one series, passive 44, 30000 spins 42-43, 200000 spins
-# 50 and active 49-52 in another.  A sleeping thread is slow to wake in a virtual machine,
-# an endlessly spinning one takes the time a busy machine's other work needs; a bounded spin
-# (50000 pause loops: a fraction of a millisecond to a few, by CPU) does well in both.  The
-# user's own setting of either variable wins.  It only takes effect if set before numba
-# starts its thread pool, i.e. when hjreach is imported first.
-if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
-    os.environ["GOMP_SPINCOUNT"] = "50000"
+# The wait policy of the OpenMP worker threads (GOMP_SPINCOUNT) is set by the programs
+# (the CLI, the benchmarks) through :func:`hjreach.runtime.configure_threads`, not here: a
+# library import changes no environment variable.
 
 KERNEL_VERSION = "3"
 

@@ -12,6 +12,7 @@ position tracking and path following, slip-aware and slip-blind), :mod:`wmr.form
 runnable seed scenarios).
 """
 
+from hjreach import numba_cache as _numba_cache  # noqa: F401  (numba caches out of site-packages)
 from .params import DEFAULT, RobotParams
 from .traction import LATERAL, LONGITUDINAL, MagicFormula
 from .model import STATE_NAMES, RollingRobot, SimRecord, SlippingRobot, simulate
