@@ -31,12 +31,50 @@ import dataclasses
 import json
 import math
 import os
+import signal
 import sys
 import warnings
 
 PROG = "hjreach"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+
+
+# --------------------------------------------------------------------------- signals
+# Ctrl-C and SIGTERM must be honoured at any moment.  Some imports (trimesh's optional
+# dependencies) catch BaseException while they run, so a KeyboardInterrupt raised inside them is
+# lost: the handler also records the signal, and :func:`interruption_point` (called after the
+# heavy imports, in progress callbacks and before output lands) raises it again.
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C (temporary files removed) but ending with status 143."""
+
+
+_pending_signal = []
+
+
+def _on_signal(signum, frame):
+    _pending_signal.append(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def install_signal_handlers():
+    """SIGINT and SIGTERM raise (and record) an interruption; see :func:`interruption_point`."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.signal(sig, _on_signal)
+        except (ValueError, OSError):  # not the main thread
+            pass
+
+
+def interruption_point():
+    """Raise the interruption a signal asked for, if a swallowing import ate it."""
+    if _pending_signal:
+        signum = _pending_signal[-1]
+        _pending_signal.clear()
+        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
 class UsageError(Exception):
@@ -149,43 +187,64 @@ def parse_list(name: str, allowed):
     return convert
 
 
+def _probe(folder: str, option: str):
+    """Create and remove a file in ``folder``: the only test of writability that cannot lie
+    (``os.access`` says yes to root on read-only or virtual file systems)."""
+    import tempfile
+
+    try:
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".hjreach-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UsageError(f"{option}: cannot write into folder {folder!r} ({exc.strerror or exc})") from None
+
+
 def _folder_of(path: str, option: str) -> str:
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise UsageError(f"{option}: folder {folder!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise UsageError(f"{option}: folder {folder!r} is not writable")
     if os.path.isdir(path):
         raise UsageError(f"{option}: {path!r} is a folder")
+    _probe(folder, option)
     return folder
 
 
 def check_output_path(path: str, suffix, option: str = "--out") -> str:
-    """Refuse an output path with the wrong suffix or in a folder that cannot be written.
+    """Refuse, before any work, an output path the writer would refuse after it: an empty
+    path, a wrong suffix (compared in lower case), no file name before the suffix, a folder
+    that is missing or cannot be written (checked by creating and removing a probe file).
 
-    ``suffix``: one suffix or a tuple of allowed suffixes (compared in lower case).
+    ``suffix``: one suffix or a tuple of allowed suffixes.
     """
     suffixes = (suffix,) if isinstance(suffix, str) else tuple(suffix)
-    if not path.lower().endswith(suffixes):
+    if not isinstance(path, str) or not path.strip():
+        raise UsageError(f"{option} must be a file name ending in {' or '.join(suffixes)}, got {path!r}")
+    stem, ext = os.path.splitext(os.path.basename(path))
+    if ext.lower() not in suffixes:
         raise UsageError(f"{option} must end in {' or '.join(suffixes)}, got {path!r}")
+    if not stem or stem.startswith("."):
+        raise UsageError(f"{option} needs a file name before {ext!r}, got {path!r}")
     _folder_of(path, option)
     return path
 
 
 def check_output_dir(path: str, option: str = "--out") -> str:
-    """An output folder: existing and writable, or creatable (its parent writable)."""
+    """An output folder: existing and writable (probe file), or creatable (its parent writable)."""
+    if not isinstance(path, str) or not path.strip():
+        raise UsageError(f"{option} must name a folder, got {path!r}")
     absolute = os.path.abspath(path)
     if os.path.exists(absolute):
         if not os.path.isdir(absolute):
             raise UsageError(f"{option}: {path!r} exists and is not a folder")
-        if not os.access(absolute, os.W_OK):
-            raise UsageError(f"{option}: folder {path!r} is not writable")
+        _probe(absolute, option)
         return path
     parent = absolute
     while not os.path.exists(parent):
         parent = os.path.dirname(parent)
-    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
-        raise UsageError(f"{option}: cannot create folder {path!r} ({parent!r} is not a writable folder)")
+    if not os.path.isdir(parent):
+        raise UsageError(f"{option}: cannot create folder {path!r} ({parent!r} is not a folder)")
+    _probe(parent, option)
     return path
 
 
@@ -541,11 +600,19 @@ def _cmd_run(args) -> int:
         if not args.json and not args.quiet:
             print(f"{PROG} run: {line}", file=sys.stderr)
 
+    from hjreach.runfolder import FolderBusyError, staged_folder
+
+    interruption_point()  # a Ctrl-C swallowed by the imports above
     try:
-        summary = run_pipeline(out, scenario=scenario, pursuer_model=model, cfl=args.cfl,
-                               pursuers=args.pursuers, samples=args.samples, margin=args.margin,
-                               band=args.band, seed=args.seed, mesh=mesh, progress=progress,
-                               validation_progress=validation_progress, log=log)
+        with staged_folder(out, info={"command": "hjreach run"}) as stage:
+            summary = run_pipeline(stage, scenario=scenario, pursuer_model=model, cfl=args.cfl,
+                                   pursuers=args.pursuers, samples=args.samples, margin=args.margin,
+                                   band=args.band, seed=args.seed, mesh=mesh, progress=progress,
+                                   validation_progress=validation_progress, log=log)
+            interruption_point()
+            summary = _replace_paths(summary, str(stage), str(out))
+    except FolderBusyError as exc:
+        raise UsageError(str(exc)) from None
     finally:
         close()
         for c in bars:
@@ -555,6 +622,17 @@ def _cmd_run(args) -> int:
     else:
         print(format_run_summary(summary))
     return 0
+
+
+def _replace_paths(obj, old, new):
+    """The run summary names the staging folder; name the final one."""
+    if isinstance(obj, str):
+        return obj.replace(old, new)
+    if isinstance(obj, dict):
+        return {k: _replace_paths(v, old, new) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_replace_paths(v, old, new) for v in obj)
+    return obj
 
 
 # --------------------------------------------------------------------------- mesh
@@ -904,11 +982,46 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """hjreach's own warnings in one line; others as Python shows them."""
+    if category.__module__.split(".")[0] in ("hjreach", "games", "wmr"):
+        print(f"{PROG}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def _start():
+    """What the program sets before any heavy import (see :mod:`hjreach.runtime`)."""
+    install_signal_handlers()
+    warnings.showwarning = _show_warning
+    text = os.environ.get("NUMBA_NUM_THREADS")
+    if text is not None and text.strip() != "":
+        try:
+            ok = int(text.strip()) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise UsageError(f"environment variable NUMBA_NUM_THREADS must be an integer >= 1, got {text!r}")
+    from hjreach.runtime import configure_threads
+
+    configure_threads()
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status."""
     try:
+        _start()
         args = build_parser().parse_args(argv)
-        return int(args.func(args) or 0)
+        interruption_point()
+        status = int(args.func(args) or 0)
+        interruption_point()
+        return status
+    except Terminated:
+        print(f"{PROG}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except UsageError as exc:
         msg = " ".join(str(exc).split())
         print(f"{PROG}: error: {msg}", file=sys.stderr)
@@ -919,9 +1032,6 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

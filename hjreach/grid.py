@@ -40,7 +40,28 @@ def available_memory_bytes() -> int:
         return 1 << 62
 
 
+#: Largest number of points per axis and in all (beyond, indices overflow or memory is absurd).
+MAX_POINTS_PER_AXIS = 2**31 - 1
+MAX_POINTS = 2**48
+
+
+def _real(v):
+    """A real number that is not a boolean or a string (numbers only)."""
+    if isinstance(v, (bool, np.bool_, str, bytes)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise TypeError
+    return float(v)
+
+
+def _flag(v):
+    """A boolean flag: True/False (or numpy's), nothing else."""
+    if not isinstance(v, (bool, np.bool_)):
+        raise TypeError
+    return bool(v)
+
+
 def _as_tuple(name, value, ndim, cast):
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"{name} must be a sequence of length {ndim}, got {value!r}")
     try:
         items = tuple(value)
     except TypeError:
@@ -49,8 +70,9 @@ def _as_tuple(name, value, ndim, cast):
         raise ValueError(f"{name} must have {ndim} entries (one per axis), got {len(items)}: {value!r}")
     try:
         return tuple(cast(v) for v in items)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} entries must be numbers, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        what = "True or False" if cast is _flag else "numbers"
+        raise TypeError(f"{name} entries must be {what}, got {value!r}") from None
 
 
 @dataclass(frozen=True)
@@ -83,22 +105,31 @@ class Grid:
             raise TypeError(f"shape must be a sequence of ints, got {self.shape!r}") from None
         if ndim < 1:
             raise ValueError("shape must have at least one axis, got an empty shape")
+        if isinstance(self.shape, (str, bytes)):
+            raise TypeError(f"shape must be a sequence of ints, got {self.shape!r}")
         shape = []
         for k, n in enumerate(self.shape):
-            if isinstance(n, bool) or not float(n).is_integer():
+            if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)):
                 raise ValueError(f"shape[{k}] must be an integer, got {n!r}")
             n = int(n)
             if n < 3:
                 raise ValueError(f"shape[{k}] must be at least 3 points, got {n}")
+            if n > MAX_POINTS_PER_AXIS:
+                raise ValueError(f"shape[{k}] = {n} points is beyond the {MAX_POINTS_PER_AXIS} an axis may have")
             shape.append(n)
-        lo = _as_tuple("lo", self.lo, ndim, float)
-        hi = _as_tuple("hi", self.hi, ndim, float)
-        periodic = (False,) * ndim if self.periodic is None else _as_tuple("periodic", self.periodic, ndim, bool)
+        if math.prod(shape) > MAX_POINTS:
+            raise ValueError(f"grid of shape {tuple(shape)} has {math.prod(shape):.3g} points, beyond the "
+                             f"{MAX_POINTS:.3g} hjreach can index")
+        lo = _as_tuple("lo", self.lo, ndim, _real)
+        hi = _as_tuple("hi", self.hi, ndim, _real)
+        periodic = (False,) * ndim if self.periodic is None else _as_tuple("periodic", self.periodic, ndim, _flag)
         for k in range(ndim):
             if not (math.isfinite(lo[k]) and math.isfinite(hi[k])):
                 raise ValueError(f"axis {k}: lo and hi must be finite, got lo={lo[k]}, hi={hi[k]}")
             if not lo[k] < hi[k]:
                 raise ValueError(f"axis {k}: lo must be < hi, got lo={lo[k]}, hi={hi[k]}")
+            if not math.isfinite(hi[k] - lo[k]):
+                raise ValueError(f"axis {k}: the width hi - lo = {hi[k] - lo[k]} is not a finite number")
         spacing = tuple(
             (hi[k] - lo[k]) / (shape[k] if periodic[k] else shape[k] - 1) for k in range(ndim)
         )

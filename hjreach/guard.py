@@ -30,11 +30,32 @@ that line within a few steps.
 """
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 
 import numpy as np
 
-__all__ = ["SolveError", "STEP_LIMIT", "MEMORY_FRACTION", "check_dynamics", "feasibility", "StepGuard"]
+__all__ = ["SolveError", "STEP_LIMIT", "MEMORY_FRACTION", "check_dynamics", "feasibility", "StepGuard",
+           "allow_large", "forced"]
+
+_FORCE = contextvars.ContextVar("hjreach_force_large_solves", default=False)
+
+
+@contextlib.contextmanager
+def allow_large():
+    """Within this block every solve behaves as if called with ``force=True`` (what the
+    command line's ``--force`` does for the solves a job runs)."""
+    token = _FORCE.set(True)
+    try:
+        yield
+    finally:
+        _FORCE.reset(token)
+
+
+def forced() -> bool:
+    """Whether :func:`allow_large` is in effect."""
+    return _FORCE.get()
 
 #: Default largest number of time steps a solve may take (estimate up front, and the loop's guard).
 STEP_LIMIT = 10_000_000

@@ -190,13 +190,27 @@ def _cell_items(obj, dim):
 
 
 def _read(path, periodic):
+    """:func:`_read_checked`, with every decoding error turned into one ResultFileError."""
+    try:
+        return _read_checked(path, periodic)
+    except ResultFileError:
+        raise
+    except Exception as exc:  # zlib, scipy's MatReadError, a struct of the wrong kind, ...
+        detail = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise ResultFileError(f"{str(path)!r} is corrupt or not an hjreach result ({type(exc).__name__}: "
+                              f"{detail})") from None
+
+
+def _read_checked(path, periodic):
     path = Path(path)
     if not path.is_file():
         raise ResultFileError(f"MATLAB file {str(path)!r} does not exist")
     try:
         mat = scipy.io.loadmat(path, simplify_cells=True)
-    except (ValueError, OSError, TypeError, NotImplementedError) as exc:
-        raise ResultFileError(f"{str(path)!r} is not a readable MAT file ({exc})") from None
+    except Exception as exc:
+        detail = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise ResultFileError(f"{str(path)!r} is corrupt or not an hjreach result (not a readable MAT file: "
+                              f"{detail})") from None
     if "g" not in mat or "data" not in mat:
         missing = [k for k in ("g", "data") if k not in mat]
         raise ResultFileError(f"{str(path)!r} is not a ToolboxLS/helperOC file: missing {', '.join(missing)}")
@@ -235,7 +249,7 @@ def _read(path, periodic):
     if periodic is not None:
         per = tuple(bool(p) for p in periodic)
     if len(per) != dim:
-        raise ValueError(f"periodic must have {dim} entries (one per axis), got {len(per)}")
+        raise ResultFileError(f"{str(path)!r}: periodic must have {dim} entries (one per axis), got {len(per)}")
     # data shape: grid shape, or grid shape plus a time axis last
     shape = tuple(int(k) for k in n)
     if dim == 1 and data.ndim == 2 and 1 in data.shape:

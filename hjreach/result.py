@@ -39,10 +39,17 @@ class ResultFileError(ValueError):
     """A file that is not a readable hjreach result."""
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path, write, suffix=None):
     """Call ``write(file_object)`` on a temporary file next to ``path``, then rename it.
 
-    A crash or Ctrl-C leaves either the old file or none, never a partial one.
+    A crash, Ctrl-C or SIGTERM leaves either the old file or none, never a partial one.  The
+    file gets the permissions a plain ``open(path, "w")`` would give (0666 less the umask).
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
@@ -50,12 +57,17 @@ def atomic_write(path, write, suffix=None):
     try:
         with os.fdopen(fd, "wb") as fh:
             write(fh)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
     return path
+
+
+def _corrupt(path, detail):
+    return ResultFileError(f"{str(path)!r} is corrupt or not an hjreach result ({detail})")
 
 
 @dataclass
@@ -101,8 +113,8 @@ class Result:
     def save(self, path) -> Path:
         """Write the result as ``.npz`` (atomically); returns the path."""
         path = Path(path)
-        if path.suffix != ".npz":
-            raise ValueError(f"result path must end in .npz, got {str(path)!r}")
+        if path.suffix.lower() != ".npz" or not path.stem:
+            raise ValueError(f"result path must be a file name ending in .npz, got {str(path)!r}")
         arrays = {
             "value": np.asarray(self.value),
             "periodic": np.array(self.grid.periodic, dtype=bool),
@@ -127,35 +139,66 @@ class Result:
         if not path.is_file():
             raise ResultFileError(f"result file {str(path)!r} does not exist")
         try:
-            with np.load(path, allow_pickle=False) as data:
-                contents = {k: data[k] for k in data.files}
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-            raise ResultFileError(f"{str(path)!r} is not a readable .npz file ({exc})") from None
+            return cls._load_checked(path)
+        except ResultFileError:
+            raise
+        except Exception as exc:  # zlib.error, BadZipFile, EOFError, a pickled array, a wrong dtype ...
+            detail = " ".join(str(exc).split())
+            if "allow_pickle" in detail:
+                detail = "it holds Python objects, which hjreach never writes"
+            raise _corrupt(path, f"{type(exc).__name__}: {detail[:200]}") from None
+
+    @classmethod
+    def _load_checked(cls, path) -> "Result":
+        with np.load(path, allow_pickle=False) as data:
+            contents = {k: data[k] for k in data.files}
         missing = [k for k in ("value", "periodic", "times", "metadata") if k not in contents]
         if missing:
-            raise ResultFileError(f"{str(path)!r} is not an hjreach result: missing {', '.join(missing)}")
+            raise _corrupt(path, f"missing {', '.join(missing)}")
         value = contents["value"]
+        if not np.issubdtype(value.dtype, np.floating) or value.ndim < 1:
+            raise _corrupt(path, f"value must be a floating-point array, got {value.dtype} of shape {value.shape}")
         ndim = value.ndim
         axes = []
         for k in range(ndim):
             if f"axis{k}" not in contents:
-                raise ResultFileError(f"{str(path)!r} is not an hjreach result: missing axis{k}")
-            axes.append(np.asarray(contents[f"axis{k}"], dtype=np.float64))
-        periodic = tuple(bool(b) for b in contents["periodic"])
+                raise _corrupt(path, f"missing axis{k}")
+            a = np.asarray(contents[f"axis{k}"], dtype=np.float64).ravel()
+            if a.size >= 2 and not (np.all(np.isfinite(a)) and np.all(np.diff(a) > 0)):
+                raise _corrupt(path, f"axis{k} is not finite and strictly increasing")
+            axes.append(a)
+        periodic = tuple(bool(b) for b in np.asarray(contents["periodic"]).ravel())
         if len(periodic) != ndim or any(len(a) != n for a, n in zip(axes, value.shape)):
-            raise ResultFileError(f"{str(path)!r}: axes and value shape disagree")
+            raise _corrupt(path, "axes and value shape disagree")
+        times = np.asarray(contents["times"], dtype=np.float64).ravel()
+        if times.size == 0 or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
+            raise _corrupt(path, "times must be a non-empty, finite, increasing list")
         try:
             metadata = json.loads(str(contents["metadata"]))
         except json.JSONDecodeError:
-            raise ResultFileError(f"{str(path)!r}: metadata is not valid JSON") from None
+            raise _corrupt(path, "metadata is not valid JSON") from None
+        if not isinstance(metadata, dict):
+            raise _corrupt(path, "metadata is not a JSON object")
         if "lo" in contents and "hi" in contents:
             lo, hi = tuple(contents["lo"].tolist()), tuple(contents["hi"].tolist())
         else:
             lo = tuple(a[0] for a in axes)
             hi = tuple(a[-1] + (a[1] - a[0]) if p else a[-1] for a, p in zip(axes, periodic))
-        grid = Grid(lo, hi, value.shape, periodic)
-        return cls(grid=grid, value=value, times=contents["times"], values=contents.get("values"),
-                   hit_time=contents.get("hit_time"), metadata=metadata)
+        try:
+            grid = Grid(lo, hi, value.shape, periodic)
+        except (ValueError, TypeError) as exc:
+            raise _corrupt(path, f"its grid is not valid: {exc}") from None
+        for k, (a, b) in enumerate(zip(axes, grid.axes)):
+            if not np.allclose(a, b, rtol=1e-9, atol=1e-9 * (1.0 + np.abs(b).max())):
+                raise _corrupt(path, f"axis{k} disagrees with lo, hi and the shape")
+        values = contents.get("values")
+        if values is not None and (values.ndim != ndim + 1 or values.shape[1:] != value.shape
+                                   or values.shape[0] != times.size):
+            raise _corrupt(path, f"values has shape {values.shape}, expected ({times.size}, {', '.join(map(str, value.shape))})")
+        hit = contents.get("hit_time")
+        if hit is not None and hit.shape != value.shape:
+            raise _corrupt(path, f"hit_time has shape {hit.shape}, expected {value.shape}")
+        return cls(grid=grid, value=value, times=times, values=values, hit_time=hit, metadata=metadata)
 
 
 def json_default(obj):

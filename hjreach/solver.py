@@ -360,7 +360,7 @@ class _Stepper:
 
 def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacle=None, times=None,
           keep="last", convergence_tol=None, hitting_time=False, progress=None, metadata=None,
-          max_steps=None, force=False):
+          max_steps=None, force=None):
     """Compute a backward reachable tube or set.
 
     Parameters
@@ -395,9 +395,10 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     max_steps : int, optional
         Stop with :class:`hjreach.SolveError` after this many steps (default
         :data:`hjreach.guard.STEP_LIMIT`, none when ``force``).
-    force : bool
+    force : bool, optional
         Go on even when the up-front estimate (steps from the CFL bound at ``tau = 0``,
-        memory with the kept snapshots) exceeds its limits (see :mod:`hjreach.guard`).
+        memory with the kept snapshots) exceeds its limits (see :mod:`hjreach.guard`).  Default:
+        False, or True inside :func:`hjreach.guard.allow_large`.
 
     Raises
     ------
@@ -412,6 +413,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     """
     settings, horizon, target, obstacle, convergence_tol = _validate(
         grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol)
+    force = _force(force)
     out_times = _output_times(times, horizon)
     max_steps = _preflight_memory(grid, settings, out_times, keep, hitting_time, max_steps, force)
 
@@ -504,6 +506,16 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         hit_time=stepper.to_game(hit) if hit is not None else None,
         metadata=meta,
     )
+
+
+def _force(force):
+    from .guard import forced
+
+    if force is None:
+        return forced()
+    if not isinstance(force, (bool, np.bool_)):
+        raise TypeError(f"force must be True or False, got {force!r}")
+    return bool(force)
 
 
 def _preflight_memory(grid, settings, out_times, keep, hitting_time, max_steps, force):

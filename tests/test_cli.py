@@ -296,7 +296,7 @@ def test_corrupt_and_foreign_files(tmp_path):
     for argv in cases:
         assert_usage_error(hj(*argv, check=False), argv[1].name)
     assert_usage_error(hj("mesh", foreign, "--out", tmp_path / "m.stl", check=False), "not an hjreach result")
-    assert_usage_error(hj("validate", junk, check=False), "not a readable")
+    assert_usage_error(hj("validate", junk, check=False), "corrupt or not an hjreach result")
     assert_usage_error(hj("mesh", tmp_path / "none.npz", "--out", tmp_path / "m.stl", check=False), "does not exist")
     assert list(p.name for p in tmp_path.iterdir() if p.suffix in (".stl", ".png", ".mat")) == []
 

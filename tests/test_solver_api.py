@@ -188,10 +188,10 @@ def test_result_file_contract_round_trip(tmp_path, small):
 
 def test_result_load_refuses_foreign_and_corrupt_files(tmp_path):
     np.savez(tmp_path / "foreign.npz", a=np.zeros(3))
-    with pytest.raises(hjreach.ResultFileError, match="not an hjreach result: missing value"):
+    with pytest.raises(hjreach.ResultFileError, match="corrupt or not an hjreach result .missing value"):
         hjreach.Result.load(tmp_path / "foreign.npz")
     (tmp_path / "corrupt.npz").write_bytes(b"PK\x03\x04 not really a zip")
-    with pytest.raises(hjreach.ResultFileError, match="not a readable .npz"):
+    with pytest.raises(hjreach.ResultFileError, match="corrupt or not an hjreach result"):
         hjreach.Result.load(tmp_path / "corrupt.npz")
     with pytest.raises(hjreach.ResultFileError, match="does not exist"):
         hjreach.Result.load(tmp_path / "missing.npz")
