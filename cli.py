@@ -252,6 +252,7 @@ def load_result(path: str):
     """An hjreach result from a ``.npz`` file, or a one-line usage error."""
     import hjreach
 
+    interruption_point()
     if not path.lower().endswith(".npz"):
         raise UsageError(f"{path!r} is not an hjreach result (expected a .npz file)")
     try:
@@ -270,6 +271,7 @@ def _progress_bar(quiet: bool):
                bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed} elapsed, ETA {remaining}]")
 
     def progress(tau, horizon, steps):
+        interruption_point()
         bar.total = horizon
         bar.n = tau
         bar.set_description_str(f"time-to-go {tau:.3f}/{horizon:g} s, {steps} steps", refresh=False)
@@ -349,6 +351,8 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
     p.add_argument("--scheme", choices=list(hjreach.SCHEMES), help="spatial scheme")
     p.add_argument("--rk", type=int, choices=[1, 2, 3], help="TVD Runge-Kutta order")
     p.add_argument("--cfl", type=positive("--cfl"), help="CFL number in (0, 1]")
+    p.add_argument("--force", action="store_true",
+                   help="go on even when the up-front estimate exceeds 10^7 time steps or 80%% of the free memory")
 
 
 def _add_solve(subparsers):
@@ -457,14 +461,18 @@ def _cmd_solve(args) -> int:
     out = check_output_path(args.out, ".npz")
     settings = scenario.settings(**({"cfl": cfl} if cfl is not None else {}),
                                  dtype="float32" if args.float32 else "float64")
-    scenario.grid.check_memory(settings.dtype)
+    if not args.force:
+        scenario.grid.check_memory(settings.dtype)
     if args.times is not None:
         bad = [t for t in args.times if not 0 < t <= scenario.horizon]
         if bad:
             raise UsageError(f"--times must lie in (0, horizon={scenario.horizon:g}], got {bad}")
+    from hjreach.guard import allow_large
+
+    interruption_point()
     progress, close = _progress_bar(args.quiet)
     try:
-        with warnings.catch_warnings(record=True) as caught:
+        with warnings.catch_warnings(record=True) as caught, (allow_large() if args.force else _nothing()):
             warnings.simplefilter("always", DomainClippingWarning)
             result = run_scenario(scenario, settings=settings, pursuer_model=model, progress=progress,
                                   times=args.times, keep="all" if args.times else "last",
@@ -472,8 +480,8 @@ def _cmd_solve(args) -> int:
     finally:
         close()
     for w in caught:
-        if issubclass(w.category, DomainClippingWarning):
-            print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+        if w.category.__module__.split(".")[0] in ("hjreach", "games", "wmr"):
+            print(f"{PROG}: warning: {' '.join(str(w.message).split())}", file=sys.stderr)
     path = result.save(out)
     meta = result.metadata
     summary = {
@@ -584,7 +592,8 @@ def _cmd_run(args) -> int:
         options["lo"], options["hi"] = args.domain
     scenario, model = default_run_scenario(**options)        # validates before any work
     settings = scenario.settings(**({"cfl": args.cfl} if args.cfl is not None else {}))
-    scenario.grid.check_memory(settings.dtype)
+    if not args.force:
+        scenario.grid.check_memory(settings.dtype)
     progress, close = _progress_bar(args.quiet)
     bars = []
 
@@ -603,8 +612,11 @@ def _cmd_run(args) -> int:
     from hjreach.runfolder import FolderBusyError, staged_folder
 
     interruption_point()  # a Ctrl-C swallowed by the imports above
+    from hjreach.guard import allow_large
+
     try:
-        with staged_folder(out, info={"command": "hjreach run"}) as stage:
+        with staged_folder(out, info={"command": "hjreach run"}) as stage, \
+                (allow_large() if args.force else _nothing()):
             summary = run_pipeline(stage, scenario=scenario, pursuer_model=model, cfl=args.cfl,
                                    pursuers=args.pursuers, samples=args.samples, margin=args.margin,
                                    band=args.band, seed=args.seed, mesh=mesh, progress=progress,
@@ -622,6 +634,12 @@ def _cmd_run(args) -> int:
     else:
         print(format_run_summary(summary))
     return 0
+
+
+def _nothing():
+    import contextlib
+
+    return contextlib.nullcontext()
 
 
 def _replace_paths(obj, old, new):
@@ -776,9 +794,38 @@ def _add_validate(subparsers):
                    help="inside states: steer by the value (default) or play the minimum-time game on "
                         "the hitting time (needs a result solved with --hitting-time)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--force", action="store_true",
+                   help="go on even when the estimate exceeds 10^7 simulated steps or 10^6 samples")
     p.add_argument("--plot", metavar="FILE.png", help="draw a few trajectories")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_validate)
+
+
+#: Largest simulated steps (samples x 2 sides x steps per run) and samples of one validate.
+VALIDATE_STEP_LIMIT = 10_000_000
+VALIDATE_SAMPLE_LIMIT = 1_000_000
+
+
+def check_validation_size(result, samples, dt, long_factor, force=False):
+    """Refuse, before any work, a validation step larger than a tenth of the horizon or one
+    whose simulated step count is beyond :data:`VALIDATE_STEP_LIMIT` (unless ``force``)."""
+    horizon = float(result.metadata.get("horizon") or result.times[-1])
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise UsageError(f"validate: the result's horizon {horizon!r} is not a positive number")
+    if dt > horizon / 10:
+        raise UsageError(f"--dt {dt:g} s is too coarse for the horizon {horizon:g} s: it must be at most a tenth "
+                         f"of it ({horizon / 10:g} s)")
+    per_run = math.ceil(long_factor * horizon / dt)
+    total = 2 * samples * per_run
+    if force:
+        return
+    if samples > VALIDATE_SAMPLE_LIMIT:
+        raise UsageError(f"--samples {samples} is beyond {VALIDATE_SAMPLE_LIMIT:.0e} states per side; give fewer "
+                         "or --force")
+    if total > VALIDATE_STEP_LIMIT:
+        raise UsageError(f"validate would simulate about {total:.3g} steps (2 x {samples} runs of {per_run} steps of "
+                         f"{dt:g} s over {long_factor:g} x {horizon:g} s), beyond {VALIDATE_STEP_LIMIT:.0e}; use a "
+                         "larger --dt, fewer --samples, or --force")
 
 
 def _cmd_validate(args) -> int:
@@ -789,6 +836,7 @@ def _cmd_validate(args) -> int:
         check_output_path(args.plot, ".png", "--plot")
     if args.long_factor < 1:
         raise UsageError(f"--long-factor must be >= 1, got {args.long_factor:g}")
+    check_validation_size(result, args.samples, args.dt, args.long_factor, args.force)
     game_from_result(result)
     inside_play = args.inside_play.replace("-", "_")
     if inside_play == "hit_time" and result.hit_time is None:

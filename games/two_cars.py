@@ -167,6 +167,7 @@ class TwoCars(Dynamics):
     state_names = ("x", "y", "psi")
     parameter_names = ("v1", "v2", "w1_max", "w2_max", "R1", "R2", "l", "frame")
     bounds_depend_on_p = False
+    periods = {"psi": 2 * math.pi}  # psi is a relative heading (checked against a periodic axis)
     control_bounds = ("pursuer: turn fraction u1 in [-1, 1], w1 = w1_max u1; "
                       "evader: u2 in [-1, 1], w2 = w2_max u2 (+ counter-clockwise)")
     hamiltonian = staticmethod(hamiltonian)

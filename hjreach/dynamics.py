@@ -41,6 +41,9 @@ class Dynamics:
     bounds_depend_on_p: bool = False
     #: Game name written into result metadata.
     name: str = "dynamics"
+    #: Periods of the game's angle states (state name -> period, e.g. ``{"psi": 2 * math.pi}``):
+    #: a periodic grid axis of such a state must span exactly its period (checked by the solver).
+    periods: dict = {}
 
     def __init__(self, params=()):
         self.params = np.ascontiguousarray(np.asarray(params, dtype=np.float64).ravel())

@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-__all__ = ["SolveError", "STEP_LIMIT", "MEMORY_FRACTION", "check_dynamics", "feasibility", "StepGuard",
+__all__ = ["SolveError", "ResolutionWarning", "check_problem", "STEP_LIMIT", "MEMORY_FRACTION", "check_dynamics", "feasibility", "StepGuard",
            "allow_large", "forced"]
 
 _FORCE = contextvars.ContextVar("hjreach_force_large_solves", default=False)
@@ -70,6 +70,64 @@ GROWTH_FACTOR = 50.0
 class SolveError(ValueError):
     """A solve that cannot give a meaningful result: non-finite values, bad dissipation
     bounds, an unstable step, or a problem too large to solve (up-front estimate)."""
+
+
+class ResolutionWarning(UserWarning):
+    """The grid is too coarse for the target (it spans fewer than two cells on an axis)."""
+
+
+def check_problem(grid, dynamics, target) -> None:
+    """Problem-definition checks before a solve.
+
+    * A periodic axis that the game declares an angle (``Dynamics.periods``, state name ->
+      period, e.g. ``{"psi": 2 pi}``) must span exactly that period: a heading axis on
+      ``[0, pi)`` made periodic is a different game.
+    * The target must meet the domain: if no node has ``V <= 0`` and the smallest value is
+      more than a cell diagonal, the target lies outside (error); if it is within a cell, the
+      target is smaller than the grid resolves (warning).
+    * A target fewer than 4 nodes across along an axis where it is bounded (a capture radius
+      of fewer than 2 cells) gives a :class:`ResolutionWarning`.
+    """
+    import warnings
+
+    periods = dict(getattr(dynamics, "periods", None) or {})
+    names = list(getattr(dynamics, "state_names", ()) or ())
+    for k in range(grid.ndim):
+        name = names[k] if k < len(names) else f"x{k}"
+        if grid.periodic[k] and name in periods:
+            period = float(periods[name])
+            width = grid.hi[k] - grid.lo[k]
+            if not math.isclose(width, period, rel_tol=1e-9, abs_tol=1e-12):
+                raise SolveError(f"axis {k} ({name}) is periodic with period {width:.6g} (hi - lo) but the game's "
+                                 f"{name} has period {period:.6g}: use a domain of width {period:.6g} on that axis "
+                                 "(e.g. 0:2pi) or make it non-periodic")
+    inside = target <= 0
+    if not inside.any():
+        vmin = float(target.min())
+        diag = math.sqrt(sum(d * d for d in grid.spacing))
+        at = np.unravel_index(int(np.argmin(target)), grid.shape)
+        where = _state_text(grid, at, names)
+        if vmin > diag:
+            raise SolveError(f"the target does not meet the domain: no node has V <= 0 and the nearest, at "
+                             f"{where}, has V = {vmin:.6g}, more than a cell diagonal ({diag:.3g}); move the target "
+                             "or the domain")
+        warnings.warn(f"no grid node lies inside the target (nearest {where}, V = {vmin:.3g}): it is smaller than "
+                      "a cell; refine the grid", ResolutionWarning, stacklevel=3)
+        return
+    for k in range(grid.ndim):
+        if grid.periodic[k]:
+            continue
+        along = np.any(inside, axis=tuple(j for j in range(grid.ndim) if j != k))
+        if along.all():
+            continue  # unbounded along this axis within the domain
+        idx = np.flatnonzero(along)
+        cells = int(idx[-1] - idx[0]) + 1  # nodes inside along this axis: about the diameter in cells
+        if cells < 4:
+            name = names[k] if k < len(names) else f"x{k}"
+            warnings.warn(f"the target is {cells} node(s) across along {name} (dx = {grid.spacing[k]:.3g}): its "
+                          "radius spans fewer than 2 cells, so the set is not resolved; use more grid points",
+                          ResolutionWarning, stacklevel=3)
+            return
 
 
 def _state_text(grid, index, names=None):

@@ -126,8 +126,16 @@ def export_mat(result: Result, path, *, all_times: bool = True) -> Path:
     else:
         contents["data"] = value
         contents["tau"] = times[-1:].reshape(1, -1) if times.size else np.zeros((1, 0))
+    for name, arr in (("value", contents["data"]), ("tau", contents["tau"])):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            raise ValueError(f"result {name} holds {int(bad.sum())} non-finite number(s) (NaN or inf): refusing to "
+                             f"export them to {str(path)!r}; re-solve the problem")
     if result.hit_time is not None:
-        contents["hit_time"] = grid.check_values(result.hit_time, "result.hit_time").astype(np.float64)
+        hit = grid.check_values(result.hit_time, "result.hit_time").astype(np.float64)
+        if np.isnan(hit).any() or np.any(hit < 0):
+            raise ValueError(f"result hit_time holds NaN or negative times: refusing to export to {str(path)!r}")
+        contents["hit_time"] = hit  # inf: never reached (ToolboxLS users test isinf)
     contents["metadata"] = json.dumps(result.metadata, default=_json_default)
     return atomic_write(path, lambda fh: scipy.io.savemat(fh, contents, do_compression=True,
                                                           oned_as="column"), suffix=".mat.tmp")

@@ -22,7 +22,7 @@ from numba import njit, prange
 from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
-from .guard import STEP_LIMIT, SolveError, StepGuard, check_dynamics, feasibility
+from .guard import STEP_LIMIT, SolveError, StepGuard, check_dynamics, check_problem, feasibility
 from .kernels import bound_kernel, stage_kernel
 from .result import Result
 
@@ -39,7 +39,7 @@ _STEP_LIMIT = STEP_LIMIT
 
 
 def _choice(name, value, allowed):
-    if value not in allowed:
+    if not isinstance(value, str) or value not in allowed:
         raise ValueError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
 
 
@@ -76,6 +76,8 @@ class SolverSettings:
         _choice("dissipation", self.dissipation, tuple(DISSIPATIONS))
         _choice("dtype", self.dtype, DTYPES)
         _choice("weno_epsilon", self.weno_epsilon, ("local", "global"))
+        if isinstance(self.cfl, (bool, np.bool_, str, bytes)):
+            raise ValueError(f"cfl must be a number in (0, 1], got {self.cfl!r}")
         try:
             cfl = float(self.cfl)
         except (TypeError, ValueError):
@@ -150,8 +152,8 @@ def _check_array(name, arr, grid):
 def _output_times(times, horizon):
     if times is None:
         return np.array([horizon])
-    if isinstance(times, str):
-        raise ValueError(f"times must be None or a sequence of output times, got {times!r}")
+    if isinstance(times, str) or any(isinstance(v, (bool, np.bool_, str)) for v in np.ravel(np.asarray(times, dtype=object))):
+        raise ValueError(f"times must be None or a sequence of output times (numbers), got {times!r}")
     t = np.asarray(times, dtype=np.float64).ravel()
     if t.size == 0 or not np.all(np.isfinite(t)):
         raise ValueError(f"times must be a non-empty sequence of finite numbers, got {times!r}")
@@ -178,6 +180,8 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
         raise TypeError(f"settings must be an hjreach.SolverSettings, got {type(settings).__name__}")
     _choice("mode", mode, MODES)
     _choice("keep", keep, ("last", "all"))
+    if isinstance(horizon, (bool, np.bool_, str, bytes)):
+        raise ValueError(f"horizon must be a number > 0, got {horizon!r}")
     try:
         horizon = float(horizon)
     except (TypeError, ValueError):
@@ -192,7 +196,10 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
     target = _check_array("target", target, grid)
     if obstacle is not None:
         obstacle = _check_array("obstacle", obstacle, grid)
+    check_problem(grid, dynamics, target)
     if convergence_tol is not None:
+        if isinstance(convergence_tol, (bool, np.bool_, str, bytes)):
+            raise ValueError(f"convergence_tol must be a number > 0, got {convergence_tol!r}")
         convergence_tol = float(convergence_tol)
         if not convergence_tol > 0:
             raise ValueError(f"convergence_tol must be > 0, got {convergence_tol}")

@@ -170,6 +170,9 @@ def equivalent_pursuer(speed_mps, friction, params: RobotParams = DEFAULT,
         rad = min_turn_radius_esc(v, mu, params)
     else:
         raise ValueError(f"method must be 'formula' or 'esc', got {method!r}")
+    if not (math.isfinite(rad) and rad > 0 and math.isfinite(v / rad)):
+        raise ValueError(f"speed {speed_mps!r} m/s on friction {friction!r} gives a turning radius of {rad:g} m "
+                         "(out of floating-point range): give a speed and friction of ordinary size")
     return EquivalentPursuer(v, mu, rad, v / rad, method)
 
 
