@@ -26,14 +26,21 @@ errors.
 """
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
-import math
-import os
 import signal
 import sys
-import warnings
+
+_pending_signal = []
+
+if __name__ == "__main__":  # `python -m cli`: note a signal that arrives while the modules load
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_sig, lambda signum, frame: _pending_signal.append(signum))
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import warnings  # noqa: E402
 
 PROG = "hjreach"
 EXIT_USAGE = 2
@@ -50,9 +57,6 @@ EXIT_TERMINATED = 143
 
 class Terminated(KeyboardInterrupt):
     """SIGTERM, handled like Ctrl-C (temporary files removed) but ending with status 143."""
-
-
-_pending_signal = []
 
 
 def _on_signal(signum, frame):
@@ -1059,6 +1063,7 @@ def main(argv=None) -> int:
     """Run the command line; returns the exit status."""
     try:
         _start()
+        interruption_point()
         args = build_parser().parse_args(argv)
         interruption_point()
         status = int(args.func(args) or 0)

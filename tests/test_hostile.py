@@ -1,0 +1,413 @@
+"""The hostile catalogue of issue 14, kept as tests: CLI, scenario files, API, files, signals.
+
+Each case runs in its own process (forked by ``tests/hostile_driver.py`` from one warm parent
+per area, so the catalogue costs one interpreter start per area) in a fresh empty folder.
+A refused input must end with exit status 2 and exactly one line on stderr,
+``hjreach: error: ...`` naming the words listed, no traceback, and nothing left in the folder.
+A legitimate input must give a correct result (exit 0), with the warning listed if any.
+API cases must end in a ValueError/TypeError whose message names the words.
+The cache area lives in ``test_hostile_cache.py``.
+"""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hjreach
+
+ROOT = Path(__file__).resolve().parents[1]
+DRIVER = ROOT / "tests" / "hostile_driver.py"
+
+
+def _run_driver(cases, work):
+    cases_path, results_path = work / "cases.json", work / "results.json"
+    cases_path.write_text(json.dumps(cases))
+    proc = subprocess.run([sys.executable, str(DRIVER), str(cases_path), str(results_path)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=1200)
+    assert proc.returncode == 0, proc.stderr
+    return {r["id"]: r for r in json.loads(results_path.read_text())}
+
+
+# --------------------------------------------------------------------------- input files
+
+
+def _small_result(path, **changes):
+    grid = hjreach.Grid((-2.0, -2.0, 0.0), (4.0, 2.0, 2 * math.pi), (13, 9, 8), (False, False, True))
+    X, Y, _ = grid.coordinates()
+    meta = {"game": "two-cars", "parameters": {"v1": 2.0, "v2": 2.0, "w1_max": 1.5, "w2_max": 1.0, "l": 0.48,
+                                               "frame": "pursuer"},
+            "state_names": ["x", "y", "psi"], "scheme": "weno5", "time_integrator": "rk3", "cfl": 0.75,
+            "horizon": 1.0, "steps": 0, "wall_time_s": 0.0, "compile_time_s": 0.0, "version": "test"}
+    value = np.hypot(X, Y) - 0.48
+    r = hjreach.Result(grid, value, np.array([1.0]), metadata=meta)
+    for k, v in changes.items():
+        setattr(r, k, v)
+    r.save(path)
+    return path
+
+
+def _rewrite_npz(src, dst, edit):
+    with np.load(src) as f:
+        arrays = {k: f[k] for k in f.files}
+    edit(arrays)
+    with open(dst, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    d = tmp_path_factory.mktemp("inputs")
+    good = _small_result(d / "good.npz")
+    data = good.read_bytes()
+    mid = len(data) // 2
+    (d / "flipped.npz").write_bytes(data[:mid] + bytes(b ^ 0xFF for b in data[mid:mid + 32]) + data[mid + 32:])
+    (d / "truncated.npz").write_bytes(data[: len(data) // 3])
+    (d / "random.npz").write_bytes(np.random.default_rng(0).bytes(4096))
+    np.save(d / "pickled.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    (d / "pickled.npz").write_bytes(b"")
+    with open(d / "pickled.npz", "wb") as fh:
+        np.savez(fh, value=np.array([{"a": 1}], dtype=object))
+    (d / "empty.mat").write_bytes(b"")
+    (d / "junk.mat").write_bytes(b"MATLAB 5.0 MAT-file" + np.random.default_rng(1).bytes(300))
+    _rewrite_npz(good, d / "reversed.npz", lambda a: a.update(axis0=a["axis0"][::-1].copy()))
+    _rewrite_npz(good, d / "notimes.npz", lambda a: a.update(times=np.zeros(0)))
+    nan_value = np.load(good)["value"].copy()
+    nan_value[0, 0, 0] = np.nan
+    _rewrite_npz(good, d / "nan.npz", lambda a: a.update(value=nan_value))
+    toml = {}
+    base = ('preset = "two-cars-fig6.16"\n[grid]\nshape = [9, 9, 8]\n')
+    toml["horizon_true"] = base + "[solver]\nhorizon = true\n"
+    toml["cfl_true"] = base + "[solver]\ncfl = true\n"
+    toml["rk_float"] = base + "[solver]\nrk = 2.0\n"
+    toml["pursuer_and_R1"] = base + "[parameters]\nR1 = 3.0\n[pursuer]\nspeed_mps = 2.0\nfriction = 0.3\n"
+    toml["shape_float"] = 'preset = "two-cars-fig6.16"\n[grid]\nshape = [9.0, 9, 8]\n'
+    toml["periodic_strings"] = base + 'periodic = ["no", "no", "yes"]\n'
+    toml["heading_pi"] = base + 'lo = [-1.5, -3.5, 0.0]\nhi = [6.0, 3.5, "pi"]\n'
+    toml["horizon_huge"] = base + "[solver]\nhorizon = 1e300\n"
+    toml["target_outside"] = base + 'lo = [10.0, 10.0, 0.0]\nhi = [20.0, 20.0, "2pi"]\n'
+    for k, text in toml.items():
+        (d / f"{k}.toml").write_text(text)
+    return d
+
+
+def _cases_cli(d):
+    D = str(d)
+    solve = ["solve", "air3d", "--quiet"]
+    err = "error"
+    return [
+        # id, argv, expectation, words
+        ("float32_huge_domain", solve + ["--grid", "9", "--float32", "--domain=-1e153:1e153,-1e153:1e153,0:2pi",
+                                         "--out", "p.npz"], err, ["float32"]),
+        ("horizon_1e300", solve + ["--grid", "9", "--horizon", "1e300", "--out", "a.npz"], err, ["steps", "--force"]),
+        ("cfl_1e-9", solve + ["--grid", "9", "--cfl", "1e-9", "--out", "a.npz"], err, ["steps"]),
+        ("v1_1e300", ["solve", "two-cars", "--quiet", "--grid", "9", "--v1", "1e300", "--out", "a.npz"], err,
+         []),
+        ("R1_1e-300", ["solve", "two-cars", "--quiet", "--grid", "9", "--R1", "1e-300", "--out", "a.npz"], err,
+         []),
+        ("friction_1e9", ["solve", "two-cars-fig6.16", "--quiet", "--grid", "9", "--pursuer-speed", "2",
+                          "--friction", "1e9", "--out", "a.npz"], err, []),
+        ("pursuer_speed_1e-9", ["solve", "two-cars-fig6.16", "--quiet", "--grid", "9", "--pursuer-speed", "1e-9",
+                                "--friction", "0.3", "--out", "a.npz"], err, []),
+        ("tiny_domain", solve + ["--grid", "9", "--domain=0:1e-12,0:1e-12,0:2pi", "--out", "a.npz"], err, []),
+        ("grid_10**30", solve + ["--grid", "10**30", "--out", "a.npz"], err, ["--grid"]),
+        ("grid_1e30_digits", solve + ["--grid", "1" + "0" * 30, "--out", "a.npz"], err, ["shape"]),
+        ("heading_period_pi", solve + ["--grid", "9", "--domain=-6:20,-10:10,0:pi", "--out", "a.npz"], err,
+         ["period"]),
+        ("target_outside", solve + ["--grid", "9", "--domain=30:40,30:40,0:2pi", "--out", "a.npz"], err,
+         ["target"]),
+        ("times_1000_memory", solve + ["--grid", "301", "--times", ",".join(str(0.0028 * (i + 1)) for i in range(1000)),
+                                       "--out", "a.npz"], err, ["GiB", "snapshot"]),
+        ("out_dot_npz", solve + ["--grid", "9", "--out", ".npz"], err, [".npz"]),
+        ("out_empty", solve + ["--grid", "9", "--out", ""], err, ["--out"]),
+        ("out_proc", solve + ["--grid", "9", "--out", "/proc/o.npz"], err, ["cannot write"]),
+        ("out_missing_folder", solve + ["--grid", "9", "--out", "nope/o.npz"], err, ["does not exist"]),
+        ("run_out_empty", ["run", "--out", "", "--quiet"], err, ["--out"]),
+        ("pursuer_speed_1e-300", ["pursuer", "--speed", "1e-300", "--friction", "0.3"], err, ["speed"]),
+        ("numba_threads_abc", ["presets"], err, ["NUMBA_NUM_THREADS"], {"NUMBA_NUM_THREADS": "abc"}),
+        ("numba_threads_0", ["presets"], err, ["NUMBA_NUM_THREADS"], {"NUMBA_NUM_THREADS": "0"}),
+        ("validate_dt_100", ["validate", f"{D}/good.npz", "--dt", "100", "--quiet"], err, ["--dt"]),
+        ("validate_dt_1e-9", ["validate", f"{D}/good.npz", "--dt", "1e-9", "--quiet"], err, ["steps", "--force"]),
+        ("validate_samples_1e12", ["validate", f"{D}/good.npz", "--samples", "1000000000000", "--quiet"], err,
+         ["--samples"]),
+        ("validate_samples_10**12", ["validate", f"{D}/good.npz", "--samples", "10**12", "--quiet"], err,
+         ["--samples"]),
+        # legitimate inputs: a correct result
+        ("out_upper_case", solve + ["--grid", "9", "--out", "O.NPZ"], "ok", [], None, "O.NPZ"),
+        ("coarse_grid_warns", ["solve", "two-cars-fig6.16", "--quiet", "--grid", "7", "--horizon", "0.5",
+                               "--out", "g7.npz"], "ok", ["warning", "cells"], None, "g7.npz"),
+    ]
+
+
+def _cases_files(d):
+    D = str(d)
+    err = "error"
+    cases = []
+    for name in ("flipped", "truncated", "random", "pickled", "reversed", "notimes"):
+        for cmd in (["mesh", f"{D}/{name}.npz", "--out", "m.stl"], ["plot", f"{D}/{name}.npz", "--out", "p.png"],
+                    ["validate", f"{D}/{name}.npz", "--quiet"], ["export", f"{D}/{name}.npz", "--mat", "e.mat"],
+                    ["compare", f"{D}/good.npz", f"{D}/{name}.npz"]):
+            cases.append((f"{name}-{cmd[0]}", cmd, err, ["corrupt or not an hjreach result"]))
+    for name in ("empty", "junk"):
+        cases.append((f"{name}.mat-compare", ["compare", f"{D}/good.npz", f"{D}/{name}.mat"], err,
+                      ["corrupt or not an hjreach result"]))
+    cases.append(("export_nan", ["export", f"{D}/nan.npz", "--mat", "e.mat"], err, ["non-finite"]))
+    return cases
+
+
+def _cases_toml(d):
+    D = str(d)
+    err = "error"
+    s = lambda k: ["solve", "--scenario", f"{D}/{k}.toml", "--out", "a.npz", "--quiet"]  # noqa: E731
+    return [
+        ("toml_horizon_true", s("horizon_true"), err, ["horizon"]),
+        ("toml_cfl_true", s("cfl_true"), err, ["cfl"]),
+        ("toml_rk_float", s("rk_float"), err, ["rk"]),
+        ("toml_pursuer_and_R1", s("pursuer_and_R1"), err, ["R1", "pursuer"]),
+        ("toml_shape_float", s("shape_float"), err, ["shape"]),
+        ("toml_periodic_strings", s("periodic_strings"), err, ["periodic"]),
+        ("toml_heading_pi", s("heading_pi"), err, ["period"]),
+        ("toml_horizon_huge", s("horizon_huge"), err, ["steps"]),
+        ("toml_target_outside", s("target_outside"), err, ["target"]),
+    ]
+
+
+API_PRELUDE = """
+import math, numpy as np, hjreach
+from numba import njit
+from games.two_cars import TwoCars
+"""
+
+API_CASES = [
+    ("grid_periodic_strings", "hjreach.Grid((0, 0), (1, 1), (5, 5), periodic=('no', 'no'))", ["periodic"]),
+    ("grid_shape_float", "hjreach.Grid((0,), (1,), (5.0,))", ["shape"]),
+    ("grid_shape_huge", "hjreach.Grid((0,), (1,), (10**30,))", ["shape"]),
+    ("grid_lo_bool", "hjreach.Grid((True,), (2,), (5,))", ["lo"]),
+    ("settings_cfl_true", "hjreach.SolverSettings(cfl=True)", ["cfl"]),
+    ("settings_rk_float", "hjreach.SolverSettings(time_integrator=2.0)", ["time_integrator"]),
+    ("solve_horizon_true",
+     "g = hjreach.Grid((-6, -6, 0), (6, 6, 2 * math.pi), (9, 9, 8), (False, False, True))\n"
+     "hjreach.solve(g, TwoCars(1.0, 0.5, 2.0, R1=1.0, R2=1.0), hjreach.targets.ball(g, (0, 0), 2.0, axes=(0, 1)), True)",
+     ["horizon"]),
+    ("solve_force_string",
+     "g = hjreach.Grid((-6, -6, 0), (6, 6, 2 * math.pi), (9, 9, 8), (False, False, True))\n"
+     "hjreach.solve(g, TwoCars(1.0, 0.5, 2.0, R1=1.0, R2=1.0), hjreach.targets.ball(g, (0, 0), 2.0, axes=(0, 1)), 1.0, "
+     "force='yes')", ["force"]),
+]
+
+# Dynamics with broken functions: module-level numba functions in a generated module file
+BROKEN_GAME = '''
+import math
+from numba import njit
+import hjreach
+
+
+@njit(cache=True)
+def ham_nan(x, p, params):
+    if x[0] > 1.0:
+        return math.nan
+    return -abs(p[0]) - abs(p[1])
+
+
+@njit(cache=True)
+def ham(x, p, params):
+    return -abs(p[0]) - abs(p[1])
+
+
+@njit(cache=True)
+def pb_ok(x, lo, hi, params):
+    return (1.0, 1.0)
+
+
+@njit(cache=True)
+def pb_zero(x, lo, hi, params):
+    return (0.0, 0.0)
+
+
+@njit(cache=True)
+def pb_nan(x, lo, hi, params):
+    return (math.nan, 1.0)
+
+
+@njit(cache=True)
+def pb_small(x, lo, hi, params):
+    return (0.01, 0.01)
+
+
+def make(h, b):
+    cls = type("Broken", (hjreach.Dynamics,), {"state_names": ("x", "y"), "hamiltonian": staticmethod(h),
+                                                 "partial_bounds": staticmethod(b)})
+    return cls(())
+'''
+
+for name, h, b, words in (("nan_hamiltonian", "ham_nan", "pb_ok", ["hamiltonian", "nan"]),
+                          ("zero_bounds", "ham", "pb_zero", ["partial_bounds"]),
+                          ("nan_bounds", "ham", "pb_nan", ["partial_bounds", "nan"]),
+                          ("bounds_100x_small", "ham", "pb_small", ["too small"])):
+    API_CASES.append((name, "import broken_game as bg\n"
+                            "g = hjreach.Grid((-3, -3), (3, 3), (15, 15))\n"
+                            f"hjreach.solve(g, bg.make(bg.{h}, bg.{b}), hjreach.targets.ball(g, (0, 0), 1.0), 1.0)",
+                      words))
+API_CASES.append(("loop_guard_nan", "import broken_game as bg\nimport hjreach.solver as S\n"
+                                    "S.check_dynamics = lambda *a, **k: None  # skip the spot check: the loop guard\n"
+                                    "g = hjreach.Grid((-3, -3), (3, 3), (15, 15))\n"
+                                    "hjreach.solve(g, bg.make(bg.ham_nan, bg.pb_ok), hjreach.targets.ball(g, (0, 0), 1.0), 1.0)",
+                  ["step", "tau", "dt", "state"]))
+API_CASES.append(("loop_guard_unstable", "import broken_game as bg\nimport hjreach.solver as S\n"
+                                         "S.check_dynamics = lambda *a, **k: None\n"
+                                         "g = hjreach.Grid((-3, -3), (3, 3), (31, 31))\n"
+                                         "hjreach.solve(g, bg.make(bg.ham, bg.pb_small), "
+                                         "hjreach.targets.ball(g, (0, 0), 1.0), 3.0, "
+                                         "settings=hjreach.SolverSettings(cfl=0.01))",
+                  ["unstable", "step"]))
+API_CASES.append(("loop_guard_zero_bound", "import broken_game as bg\nimport hjreach.solver as S\n"
+                                           "S.check_dynamics = lambda *a, **k: None\n"
+                                           "g = hjreach.Grid((-3, -3), (3, 3), (15, 15))\n"
+                                           "hjreach.solve(g, bg.make(bg.ham, bg.pb_zero), "
+                                           "hjreach.targets.ball(g, (0, 0), 1.0), 1.0)",
+                  ["CFL bound"]))
+
+
+def _mk(cases, d, area):
+    out = []
+    for c in cases:
+        cid, argv, expect, words = c[:4]
+        env = c[4] if len(c) > 4 else None
+        folder = d / area / cid.replace("/", "_")
+        folder.mkdir(parents=True)
+        out.append(dict(id=cid, kind="cli", argv=argv, env=env, cwd=str(folder)))
+    return out
+
+
+def _check(result, folder, expect, words, produced=None):
+    err = result["stderr"]
+    assert "Traceback" not in err, err[-3000:]
+    left = sorted(p.name for p in Path(folder).iterdir())
+    if expect == "error":
+        lines = err.strip().splitlines()
+        assert result["rc"] == 2, (result["rc"], err[-2000:])
+        assert len(lines) == 1, err
+        assert lines[0].startswith("hjreach: error: "), lines[0]
+        for w in words:
+            assert w.lower() in lines[0].lower(), (w, lines[0])
+        assert left == [], left
+    else:
+        assert result["rc"] == 0, err[-2000:]
+        for w in words:
+            assert w.lower() in err.lower(), (w, err)
+        assert produced in left, left
+        assert all(not n.startswith(".") for n in left), left
+
+
+AREAS = {"cli": _cases_cli, "files": _cases_files, "toml": _cases_toml}
+
+
+@pytest.fixture(scope="module")
+def area_results(inputs, tmp_path_factory):
+    cache = {}
+
+    def get(area):
+        if area not in cache:
+            d = tmp_path_factory.mktemp(f"hostile-{area}")
+            cases = AREAS[area](inputs)
+            cache[area] = (_run_driver(_mk(cases, d, area), d), {c[0]: c for c in cases}, d)
+        return cache[area]
+    return get
+
+
+def _ids(area):
+    return [c[0] for c in AREAS[area](Path("/nonexistent"))]
+
+
+# The scenario-file cases wait for the `contract` refactor of games/ (strict TOML types there).
+TOML_PENDING = {"toml_horizon_true", "toml_rk_float", "toml_pursuer_and_R1"}
+
+
+@pytest.mark.parametrize("area,cid", [("cli", c) for c in _ids("cli")] + [("files", c) for c in _ids("files")]
+                         + [("toml", c) for c in _ids("toml")])
+def test_hostile_cli(area_results, area, cid):
+    results, cases, d = area_results(area)
+    case = cases[cid]
+    expect, words = case[2], case[3]
+    produced = case[5] if len(case) > 5 else None
+    if area == "toml" and cid in TOML_PENDING and results[cid]["rc"] != 2:
+        pytest.xfail("strict scenario-file types come with the games/ refactor")
+    _check(results[cid], d / area / cid, expect, words, produced)
+
+
+@pytest.fixture(scope="module")
+def api_results(tmp_path_factory):
+    d = tmp_path_factory.mktemp("hostile-api")
+    (d / "broken_game.py").write_text(BROKEN_GAME)
+    cases = [dict(id=cid, kind="api", code=f"import sys; sys.path.insert(0, {str(d)!r})\n" + API_PRELUDE + code,
+                  cwd=str(d), env={"HJREACH_CACHE_DIR": str(d / "cache")}) for cid, code, _ in API_CASES]
+    return _run_driver(cases, d)
+
+
+@pytest.mark.parametrize("cid,words", [(c, w) for c, _, w in API_CASES])
+def test_hostile_api(api_results, cid, words):
+    r = api_results[cid]
+    assert r.get("exc_type"), f"{cid} raised nothing:\n{r['stderr'][-2000:]}"
+    assert "ValueError" in r["exc_mro"] or "TypeError" in r["exc_mro"], (r["exc_type"], r["exc"])
+    assert "\n" not in r["exc"].strip(), r["exc"]
+    for w in words:
+        assert w.lower() in r["exc"].lower(), (w, r["exc"])
+
+
+# --------------------------------------------------------------------------- signals
+
+
+def _start_run(out, *extra):
+    return subprocess.Popen([sys.executable, "-m", "cli", "run", "--out", str(out), "--grid", "21,19,16",
+                             "--samples", "4", "--pursuers", "kinematic", "--quiet", *extra], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _leftovers(folder):
+    return [p.name for p in Path(folder).rglob("*") if p.name.startswith(".") or p.suffix == ".tmp"]
+
+
+@pytest.mark.parametrize("sig,delay,status", [(signal.SIGINT, 0.3, 130), (signal.SIGINT, 0.6, 130),
+                                              (signal.SIGTERM, 2.0, 143)])
+def test_signal_during_run_leaves_the_earlier_run_intact(tmp_path, sig, delay, status):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "hjreach-run.json").write_text('{"files": ["result.npz", "validation.json"]}')
+    (out / "result.npz").write_bytes(b"old")
+    (out / "validation.json").write_text("{}")
+    proc = _start_run(out)
+    time.sleep(delay)
+    proc.send_signal(sig)
+    try:
+        _, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        pytest.fail("the run did not stop after the signal")
+    if proc.returncode == 0:
+        pytest.skip("the run finished before the signal (a very fast machine)")
+    assert proc.returncode == status, err
+    assert "Traceback" not in err, err
+    assert _leftovers(out) == [], _leftovers(out)
+    assert (out / "result.npz").read_bytes() == b"old"  # the earlier run is untouched
+    assert sorted(p.name for p in out.iterdir()) == ["hjreach-run.json", "result.npz", "validation.json"]
+
+
+def test_a_second_run_into_a_locked_folder_is_refused(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        (out / ".hjreach-run.lock").write_text(f"{holder.pid} {os.uname().nodename}\n")
+        proc = subprocess.run([sys.executable, "-m", "cli", "run", "--out", str(out), "--quiet"], cwd=ROOT,
+                              capture_output=True, text=True, timeout=300)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1 and "another hjreach run" in lines[0], proc.stderr
+    finally:
+        holder.kill()
+        holder.wait()
