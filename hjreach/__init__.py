@@ -18,6 +18,7 @@ _numba_cache.install()  # before any cached function below is defined (see hjrea
 
 from . import targets  # noqa: E402
 from .dynamics import Dynamics  # noqa: E402
+from .errors import InputError, InputMemoryError, InputTypeError  # noqa: E402
 from .grid import Grid  # noqa: E402
 from .result import Result, ResultFileError, atomic_write, boundary_touch  # noqa: E402
 from .guard import SolveError  # noqa: E402
@@ -25,7 +26,8 @@ from .solver import DISSIPATIONS, MODES, TIME_INTEGRATORS, SolverSettings, solve
 from .stencils import SCHEMES, derivatives  # noqa: E402
 
 __all__ = [
-    "Grid", "Dynamics", "SolverSettings", "solve", "SolveError", "Result", "ResultFileError", "atomic_write",
+    "Grid", "Dynamics", "InputError", "InputTypeError", "InputMemoryError", "SolverSettings", "solve",
+    "SolveError", "Result", "ResultFileError", "atomic_write",
     "boundary_touch", "targets", "derivatives", "SCHEMES", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES",
     "__version__",
 ]

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from .errors import InputError, InputMemoryError, InputTypeError
+
 __all__ = ["Grid", "available_memory_bytes"]
 
 #: Arrays of the grid's size a solve keeps alive at once (value, RK buffers, target,
@@ -61,18 +63,18 @@ def _flag(v):
 
 def _as_tuple(name, value, ndim, cast):
     if isinstance(value, (str, bytes)):
-        raise TypeError(f"{name} must be a sequence of length {ndim}, got {value!r}")
+        raise InputTypeError(f"{name} must be a sequence of length {ndim}, got {value!r}")
     try:
         items = tuple(value)
     except TypeError:
-        raise TypeError(f"{name} must be a sequence of length {ndim}, got {value!r}") from None
+        raise InputTypeError(f"{name} must be a sequence of length {ndim}, got {value!r}") from None
     if len(items) != ndim:
-        raise ValueError(f"{name} must have {ndim} entries (one per axis), got {len(items)}: {value!r}")
+        raise InputError(f"{name} must have {ndim} entries (one per axis), got {len(items)}: {value!r}")
     try:
         return tuple(cast(v) for v in items)
     except (TypeError, ValueError, OverflowError):
         what = "True or False" if cast is _flag else "numbers"
-        raise TypeError(f"{name} entries must be {what}, got {value!r}") from None
+        raise InputTypeError(f"{name} entries must be {what}, got {value!r}") from None
 
 
 @dataclass(frozen=True)
@@ -102,34 +104,34 @@ class Grid:
         try:
             ndim = len(self.shape)
         except TypeError:
-            raise TypeError(f"shape must be a sequence of ints, got {self.shape!r}") from None
+            raise InputTypeError(f"shape must be a sequence of ints, got {self.shape!r}") from None
         if ndim < 1:
-            raise ValueError("shape must have at least one axis, got an empty shape")
+            raise InputError("shape must have at least one axis, got an empty shape")
         if isinstance(self.shape, (str, bytes)):
-            raise TypeError(f"shape must be a sequence of ints, got {self.shape!r}")
+            raise InputTypeError(f"shape must be a sequence of ints, got {self.shape!r}")
         shape = []
         for k, n in enumerate(self.shape):
             if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)):
-                raise ValueError(f"shape[{k}] must be an integer, got {n!r}")
+                raise InputError(f"shape[{k}] must be an integer, got {n!r}")
             n = int(n)
             if n < 3:
-                raise ValueError(f"shape[{k}] must be at least 3 points, got {n}")
+                raise InputError(f"shape[{k}] must be at least 3 points, got {n}")
             if n > MAX_POINTS_PER_AXIS:
-                raise ValueError(f"shape[{k}] = {n} points is beyond the {MAX_POINTS_PER_AXIS} an axis may have")
+                raise InputError(f"shape[{k}] = {n} points is beyond the {MAX_POINTS_PER_AXIS} an axis may have")
             shape.append(n)
         if math.prod(shape) > MAX_POINTS:
-            raise ValueError(f"grid of shape {tuple(shape)} has {math.prod(shape):.3g} points, beyond the "
+            raise InputError(f"grid of shape {tuple(shape)} has {math.prod(shape):.3g} points, beyond the "
                              f"{MAX_POINTS:.3g} hjreach can index")
         lo = _as_tuple("lo", self.lo, ndim, _real)
         hi = _as_tuple("hi", self.hi, ndim, _real)
         periodic = (False,) * ndim if self.periodic is None else _as_tuple("periodic", self.periodic, ndim, _flag)
         for k in range(ndim):
             if not (math.isfinite(lo[k]) and math.isfinite(hi[k])):
-                raise ValueError(f"axis {k}: lo and hi must be finite, got lo={lo[k]}, hi={hi[k]}")
+                raise InputError(f"axis {k}: lo and hi must be finite, got lo={lo[k]}, hi={hi[k]}")
             if not lo[k] < hi[k]:
-                raise ValueError(f"axis {k}: lo must be < hi, got lo={lo[k]}, hi={hi[k]}")
+                raise InputError(f"axis {k}: lo must be < hi, got lo={lo[k]}, hi={hi[k]}")
             if not math.isfinite(hi[k] - lo[k]):
-                raise ValueError(f"axis {k}: the width hi - lo = {hi[k] - lo[k]} is not a finite number")
+                raise InputError(f"axis {k}: the width hi - lo = {hi[k] - lo[k]} is not a finite number")
         spacing = tuple(
             (hi[k] - lo[k]) / (shape[k] if periodic[k] else shape[k] - 1) for k in range(ndim)
         )
@@ -171,7 +173,7 @@ class Grid:
         need = self.nbytes(dtype, arrays)
         have = available_memory_bytes()
         if need > have:
-            raise MemoryError(
+            raise InputMemoryError(
                 f"grid of shape {self.shape} needs about {need / 2**30:.1f} GiB "
                 f"({arrays} arrays of {np.dtype(dtype).name}) but only {have / 2**30:.1f} GiB is available; "
                 "use fewer points"
@@ -181,7 +183,7 @@ class Grid:
         """Return ``values`` as an array, checking that its shape is the grid's."""
         values = np.asarray(values)
         if values.shape != self.shape:
-            raise ValueError(f"{name} must have the grid's shape {self.shape}, got {values.shape}")
+            raise InputError(f"{name} must have the grid's shape {self.shape}, got {values.shape}")
         return values
 
     # ------------------------------------------------------------------ interpolation
@@ -190,7 +192,7 @@ class Grid:
         single = pts.ndim == 1
         pts = np.atleast_2d(pts)
         if pts.shape[1] != self.ndim:
-            raise ValueError(f"points must have {self.ndim} coordinates each, got shape {np.shape(points)}")
+            raise InputError(f"points must have {self.ndim} coordinates each, got shape {np.shape(points)}")
         return np.ascontiguousarray(pts), single
 
     def _arrays(self):

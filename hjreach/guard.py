@@ -36,7 +36,10 @@ import math
 
 import numpy as np
 
-__all__ = ["SolveError", "ResolutionWarning", "check_problem", "STEP_LIMIT", "MEMORY_FRACTION", "check_dynamics", "feasibility", "StepGuard",
+from .errors import InputError
+
+__all__ = ["SolveError", "ResolutionWarning", "check_problem", "STEP_LIMIT", "MEMORY_FRACTION", "check_dynamics",
+           "feasibility", "StepGuard",
            "allow_large", "forced"]
 
 _FORCE = contextvars.ContextVar("hjreach_force_large_solves", default=False)
@@ -67,7 +70,7 @@ CHECK_EVERY = 8
 GROWTH_FACTOR = 50.0
 
 
-class SolveError(ValueError):
+class SolveError(InputError):
     """A solve that cannot give a meaningful result: non-finite values, bad dissipation
     bounds, an unstable step, or a problem too large to solve (up-front estimate)."""
 

@@ -21,12 +21,12 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError
 from .grid import Grid
 
 __all__ = ["Result", "ResultFileError", "atomic_write", "boundary_touch", "json_default"]
@@ -35,7 +35,7 @@ REQUIRED_METADATA = ("game", "parameters", "scheme", "time_integrator", "cfl", "
                      "wall_time_s", "compile_time_s", "version")
 
 
-class ResultFileError(ValueError):
+class ResultFileError(InputError):
     """A file that is not a readable hjreach result."""
 
 
@@ -114,7 +114,7 @@ class Result:
         """Write the result as ``.npz`` (atomically); returns the path."""
         path = Path(path)
         if path.suffix.lower() != ".npz" or not path.stem:
-            raise ValueError(f"result path must be a file name ending in .npz, got {str(path)!r}")
+            raise InputError(f"result path must be a file name ending in .npz, got {str(path)!r}")
         arrays = {
             "value": np.asarray(self.value),
             "periodic": np.array(self.grid.periodic, dtype=bool),
@@ -132,7 +132,7 @@ class Result:
         return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays), suffix=".npz.tmp")
 
     @classmethod
-    def load(cls, path) -> "Result":
+    def load(cls, path) -> Result:
         """Read a result written by :meth:`save`; raises :class:`ResultFileError` if the
         file is missing, corrupt or not an hjreach result."""
         path = Path(path)
@@ -149,7 +149,7 @@ class Result:
             raise _corrupt(path, f"{type(exc).__name__}: {detail[:200]}") from None
 
     @classmethod
-    def _load_checked(cls, path) -> "Result":
+    def _load_checked(cls, path) -> Result:
         with np.load(path, allow_pickle=False) as data:
             contents = {k: data[k] for k in data.files}
         missing = [k for k in ("value", "periodic", "times", "metadata") if k not in contents]
@@ -194,7 +194,8 @@ class Result:
         values = contents.get("values")
         if values is not None and (values.ndim != ndim + 1 or values.shape[1:] != value.shape
                                    or values.shape[0] != times.size):
-            raise _corrupt(path, f"values has shape {values.shape}, expected ({times.size}, {', '.join(map(str, value.shape))})")
+            expected = (times.size, *value.shape)
+            raise _corrupt(path, f"values has shape {values.shape}, expected {expected}")
         hit = contents.get("hit_time")
         if hit is not None and hit.shape != value.shape:
             raise _corrupt(path, f"hit_time has shape {hit.shape}, expected {value.shape}")

@@ -23,6 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from .errors import InputError
+
 __all__ = ["MANIFEST", "LOCK", "FolderBusyError", "staged_folder"]
 
 MANIFEST = "hjreach-run.json"
@@ -32,7 +34,7 @@ RUN_PATTERNS = ("result.npz", "validation.json", "set.png", "validation-*.png", 
                 "set.glb")
 
 
-class FolderBusyError(ValueError):
+class FolderBusyError(InputError):
     """Another run is writing into the folder."""
 
 

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import os
 
+from .errors import InputError
+
 __all__ = ["configure_threads", "check_thread_environment", "SPINCOUNT"]
 
 #: The spin count :func:`configure_threads` sets.
@@ -39,9 +41,9 @@ def check_thread_environment(environ=None) -> None:
     try:
         n = int(text.strip())
     except ValueError:
-        raise ValueError(f"environment variable NUMBA_NUM_THREADS must be an integer >= 1, got {text!r}") from None
+        raise InputError(f"environment variable NUMBA_NUM_THREADS must be an integer >= 1, got {text!r}") from None
     if n < 1:
-        raise ValueError(f"environment variable NUMBA_NUM_THREADS must be an integer >= 1, got {text!r}")
+        raise InputError(f"environment variable NUMBA_NUM_THREADS must be an integer >= 1, got {text!r}")
 
 
 def configure_threads(wait_policy: bool = True) -> None:

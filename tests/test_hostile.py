@@ -193,7 +193,8 @@ API_CASES = [
     ("settings_rk_float", "hjreach.SolverSettings(time_integrator=2.0)", ["time_integrator"]),
     ("solve_horizon_true",
      "g = hjreach.Grid((-6, -6, 0), (6, 6, 2 * math.pi), (9, 9, 8), (False, False, True))\n"
-     "hjreach.solve(g, TwoCars(1.0, 0.5, 2.0, R1=1.0, R2=1.0), hjreach.targets.ball(g, (0, 0), 2.0, axes=(0, 1)), True)",
+     "hjreach.solve(g, TwoCars(1.0, 0.5, 2.0, R1=1.0, R2=1.0),\n"
+     "              hjreach.targets.ball(g, (0, 0), 2.0, axes=(0, 1)), True)",
      ["horizon"]),
     ("solve_force_string",
      "g = hjreach.Grid((-6, -6, 0), (6, 6, 2 * math.pi), (9, 9, 8), (False, False, True))\n"
@@ -257,7 +258,8 @@ for name, h, b, words in (("nan_hamiltonian", "ham_nan", "pb_ok", ["hamiltonian"
 API_CASES.append(("loop_guard_nan", "import broken_game as bg\nimport hjreach.solver as S\n"
                                     "S.check_dynamics = lambda *a, **k: None  # skip the spot check: the loop guard\n"
                                     "g = hjreach.Grid((-3, -3), (3, 3), (15, 15))\n"
-                                    "hjreach.solve(g, bg.make(bg.ham_nan, bg.pb_ok), hjreach.targets.ball(g, (0, 0), 1.0), 1.0)",
+                                    "hjreach.solve(g, bg.make(bg.ham_nan, bg.pb_ok),\n"
+                                    "              hjreach.targets.ball(g, (0, 0), 1.0), 1.0)",
                   ["step", "tau", "dt", "state"]))
 API_CASES.append(("loop_guard_unstable", "import broken_game as bg\nimport hjreach.solver as S\n"
                                          "S.check_dynamics = lambda *a, **k: None\n"
