@@ -8,7 +8,8 @@ For each delay: a folder holding an earlier, complete run (stand-in files and ma
 status (130 expected, or 0 if the run finished first), hidden or temporary files left
 anywhere in the folder, and whether the folder still holds exactly the earlier run.
 
-Then ``python -m cli solve air3d --grid N --out big.npz`` is watched until its temporary
+Then ``python -m cli solve air3d --grid N --horizon 0.05 --out big.npz`` (a few steps, so that
+the run is mostly the save of the N^3 result) is watched until its temporary
 ``.big.npz.*.tmp`` file appears (the save has begun) and gets a SIGTERM: exit status 143
 expected, no temporary file and no ``big.npz`` left.
 """
@@ -53,8 +54,9 @@ def sigint_run(delay, work):
 
 def sigterm_save(grid, work):
     out = Path(work) / "big.npz"
-    proc = subprocess.Popen([sys.executable, "-m", "cli", "solve", "air3d", "--grid", str(grid), "--out", str(out),
-                             "--quiet"], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a short horizon: the solve takes a few steps and the save of the 201^3 result follows
+    proc = subprocess.Popen([sys.executable, "-m", "cli", "solve", "air3d", "--grid", str(grid), "--horizon", "0.05",
+                             "--out", str(out), "--quiet"], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     t0 = time.perf_counter()
     seen = None
     while proc.poll() is None:
@@ -75,11 +77,12 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--delays", default="0.1,0.3,0.5,1,5")
     p.add_argument("--grid", type=int, default=201)
+    p.add_argument("--skip-run", action="store_true", help="only the SIGTERM-during-save part")
     p.add_argument("--json", metavar="FILE")
     args = p.parse_args(argv)
     report = {"machine": f"{os.cpu_count()} cores (shared)", "sigint_run": [], "sigterm_save": None}
     with tempfile.TemporaryDirectory() as work:
-        for d in [float(x) for x in args.delays.split(",")]:
+        for d in [] if args.skip_run else [float(x) for x in args.delays.split(",")]:
             row = sigint_run(d, work)
             report["sigint_run"].append(row)
             print(json.dumps(row), flush=True)

@@ -104,6 +104,8 @@ class Scenario:
             raise InputError(f"the grid has {grid.ndim} axes but game {self.game} has {ndim} states "
                              f"({', '.join(dyn.state_names)})")
         try:
+            if isinstance(self.horizon, (bool, np.bool_, str, bytes)):
+                raise TypeError  # booleans and text are not numbers of seconds
             horizon = float(self.horizon)
         except (TypeError, ValueError):
             raise InputTypeError(f"horizon must be a number of seconds, got {self.horizon!r}") from None

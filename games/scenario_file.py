@@ -163,7 +163,8 @@ def load_scenario_file(path) -> ScenarioFile:
     if "rk" in solver and "time_integrator" in solver:
         raise InputError(f"{where}: give either solver.rk or solver.time_integrator, not both")
     if "rk" in solver:
-        if solver["rk"] not in (1, 2, 3):
+        rk = solver["rk"]
+        if isinstance(rk, bool) or not isinstance(rk, int) or rk not in (1, 2, 3):
             raise InputError(f"{where}: solver.rk must be 1, 2 or 3, got {solver['rk']!r}")
         overrides["time_integrator"] = f"rk{solver['rk']}"
     for key in ("horizon", "mode", "scheme", "time_integrator"):
@@ -181,8 +182,10 @@ def load_scenario_file(path) -> ScenarioFile:
             missing = sorted({"speed_mps", "friction"} - set(pursuer))
             if missing:
                 raise InputError(f"[pursuer] needs {', '.join(missing)}")
-            if "v1" in params:
-                raise InputError("give either parameters.v1 or a [pursuer] table, not both")
+            clash = sorted(k for k in ("v1", "R", "R1", "w1_max") if k in params)
+            if clash:
+                raise InputError(f"the [pursuer] table sets the pursuer, and so do parameters "
+                                 f"{', '.join(clash)}: give one or the other")
             scenario, model = with_slipping_pursuer(scenario, pursuer["speed_mps"], pursuer["friction"],
                                                     pursuer.get("method", "formula"))
         cfl = solver.get("cfl")

@@ -328,7 +328,7 @@ def _ids(area):
 
 
 # The scenario-file cases wait for the `contract` refactor of games/ (strict TOML types there).
-TOML_PENDING = {"toml_horizon_true", "toml_rk_float", "toml_pursuer_and_R1"}
+TOML_PENDING = set()  # (was: horizon = true, rk = 2.0, [pursuer] with R1; fixed in games/scenario_file.py)
 
 
 @pytest.mark.parametrize("area,cid", [("cli", c) for c in _ids("cli")] + [("files", c) for c in _ids("files")]

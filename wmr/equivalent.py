@@ -38,6 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from hjreach.errors import InputError
+
 from .params import DEFAULT, RobotParams
 from .traction import LATERAL, MagicFormula, check_friction
 
@@ -171,7 +173,7 @@ def equivalent_pursuer(speed_mps, friction, params: RobotParams = DEFAULT,
     else:
         raise ValueError(f"method must be 'formula' or 'esc', got {method!r}")
     if not (math.isfinite(rad) and rad > 0 and math.isfinite(v / rad)):
-        raise ValueError(f"speed {speed_mps!r} m/s on friction {friction!r} gives a turning radius of {rad:g} m "
+        raise InputError(f"speed {speed_mps!r} m/s on friction {friction!r} gives a turning radius of {rad:g} m "
                          "(out of floating-point range): give a speed and friction of ordinary size")
     return EquivalentPursuer(v, mu, rad, v / rad, method)
 
