@@ -413,3 +413,38 @@ def test_a_second_run_into_a_locked_folder_is_refused(tmp_path):
     finally:
         holder.kill()
         holder.wait()
+
+
+# --------------------------------------------------------------------------- files written
+
+
+@pytest.mark.parametrize("mask,mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_outputs_honour_the_umask(tmp_path, mask, mode):
+    old = os.umask(mask)
+    try:
+        path = hjreach.atomic_write(tmp_path / "f.bin", lambda fh: fh.write(b"x"))
+    finally:
+        os.umask(old)
+    assert (path.stat().st_mode & 0o777) == mode
+
+
+def test_staged_folder_moves_a_finished_run_and_keeps_an_interrupted_one_out(tmp_path):
+    from hjreach.runfolder import LOCK, MANIFEST, staged_folder
+
+    out = tmp_path / "out"
+    with staged_folder(out) as stage:
+        (stage / "result.npz").write_bytes(b"one")
+        (stage / "extra.png").write_bytes(b"one")
+        (stage / "summary.json").write_text(json.dumps({"path": str(stage / "result.npz")}))
+    assert sorted(p.name for p in out.iterdir()) == sorted([MANIFEST, "result.npz", "extra.png", "summary.json"])
+    assert json.loads((out / "summary.json").read_text())["path"] == str(out / "result.npz")
+    assert json.loads((out / MANIFEST).read_text())["files"] == ["extra.png", "result.npz", "summary.json"]
+    with pytest.raises(KeyboardInterrupt):
+        with staged_folder(out) as stage:
+            (stage / "result.npz").write_bytes(b"two")
+            raise KeyboardInterrupt
+    assert (out / "result.npz").read_bytes() == b"one" and not (out / LOCK).exists()
+    assert sorted(p.name for p in out.iterdir()) == sorted([MANIFEST, "result.npz", "extra.png", "summary.json"])
+    with staged_folder(out) as stage:  # a second run with fewer files: the first one's extra file goes
+        (stage / "result.npz").write_bytes(b"three")
+    assert sorted(p.name for p in out.iterdir()) == sorted([MANIFEST, "result.npz"])
