@@ -89,14 +89,14 @@ def main(argv=None):
                    PIP_DISABLE_PIP_VERSION_CHECK="1")
         sp = site_packages(venv)
         print("step 1: pip install . && hjreach run", flush=True)
-        sh("pip install --no-deps --no-build-isolation . && hjreach run --quiet", src, env)
+        sh("pip install . && hjreach run --quiet", src, env)
         bad = numba_files(sp)
         if bad:
             raise Failed(f"numba cache files inside the installed packages: {bad[:5]} ...")
         print(f"  no numba cache file in {sp}/{{hjreach,games,wmr}}", flush=True)
         print('step 2: pip install -e ".[test]" && python -m pytest -q', flush=True)
         tests = "" if args.full_suite else " " + " ".join(QUICK_TESTS)
-        sh(f'pip install --no-deps --no-build-isolation -e ".[test]" && python -m pytest -q -p no:cacheprovider{tests}',
+        sh(f'pip install -e ".[test]" && python -m pytest -q -p no:cacheprovider{tests}',
            src, env)
         print("step 3: hjreach presets", flush=True)
         sh("cd / && hjreach presets", src, env)
