@@ -327,8 +327,10 @@ class HomicidalChauffeur(Game):
         return {"v1": speed, "R": speed / turn_rate}
 
     def plot_markers(self) -> dict:
-        """The capture circle and the pursuer at the origin heading ``+y``."""
-        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, math.pi / 2), pursuer_label="pursuer")
+        """The capture circle, the pursuer at the origin heading ``+y``, and the frame's meaning."""
+        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, math.pi / 2), pursuer_label="pursuer",
+                    frame_note="pursuer's frame: (x, y) is the evader's position relative to the pursuer, "
+                               "who sits at the origin heading +y")
 
     def whole_plane_capture(self) -> bool:
         """Criterion (6.2) for these parameters."""

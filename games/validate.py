@@ -67,7 +67,9 @@ import hjreach
 from hjreach.errors import InputError, InputTypeError, number
 
 from .base import GAMES, make_game
-from .joint_play import STRATEGIES, JointOptimalPlay, make_play, time_dependent
+from .joint_play import STRATEGIES, JointOptimalPlay, make_play, time_dependent  # noqa: F401
+from .play_policy import play_policy
+from .reach_avoid import first_obstacle_entry, result_custom_target, result_obstacle
 from .pursuers import PURSUERS, make_pursuer, result_friction
 from .sampling import sample_states
 from .scenario import PRESET_FRICTION
@@ -151,7 +153,7 @@ def _inside_domain(grid, state):
 
 
 def named_initial_conditions(result, game=None, *, pursuer=None, duration=None, dt=0.01,
-                             strategy="lookahead", lookahead_s=0.1, inside_play="value"):
+                             strategy="lookahead", lookahead_s=0.1, inside_play="value", time_dep=None):
     """The dissertation's named starts for the result's game (``game.named_starts``), with
     their values and outcomes.
 
@@ -173,7 +175,7 @@ def named_initial_conditions(result, game=None, *, pursuer=None, duration=None, 
     cases = game.named_starts
     horizon = float(result.metadata.get("horizon", result.times[-1]))
     duration = 2.0 * horizon if duration is None else duration
-    play = make_play(strategy, game, result, lookahead_s)
+    play = make_play(strategy, game, result, lookahead_s, time_dep=time_dep)
     play_capture = (make_play(strategy, game, result, lookahead_s, "hit_time")
                     if inside_play == "hit_time" and result.hit_time is not None else play)
     out = []
@@ -203,7 +205,8 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
                     band: float = 1.0, seed: int = 0, dt: float = 0.01, tolerance: float = None,
                     long_factor: float = 2.0, friction: float = None, named: bool = True,
                     strategy: str = "lookahead", lookahead_s: float = 0.1, inside_play: str = "value",
-                    keep_trajectories: int = 3, max_misses: int = 20, progress=None) -> ValidationReport:
+                    keep_trajectories: int = 3, max_misses: int = 20, progress=None, policy: str = "auto",
+                    path=None) -> ValidationReport:
     """Check a reach set by simulating the game from states inside and outside it.
 
     Parameters
@@ -246,6 +249,13 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     max_misses : int
         Misses listed per side in the report.
     progress : callable(done, total), optional
+    policy : {"auto", "time-dependent", "stationary"}
+        Which feedback the players use (:func:`games.play_policy.play_policy`): ``auto``
+        plays on the stored times when there are several, on ``V(., T)`` when the tube had
+        converged, and refuses (an InputError naming the fix) a one-time result whose tube
+        was still growing.  The report's ``play`` says which was played and why.
+    path : str, optional
+        The result's file, named in the report and in the suggested fix.
 
     Returns
     -------
@@ -287,7 +297,14 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     if result.hit_time is not None:
         h = np.asarray(result.hit_time, dtype=np.float64)
         hit = np.where(np.isfinite(h), h, horizon)
-    play = make_play(strategy, game, result, lookahead_s)
+    policy_info = play_policy(result, policy, path)
+    time_dep = policy_info["time_dependent"]
+    if result_custom_target(result) is not None:
+        raise InputError("validate checks capture (distance <= the capture radius) and this result's target is a "
+                         "custom set from its scenario; validating reach-custom-target results is not supported")
+    obstacle = result_obstacle(result, list(game.state_names))
+    through_obstacle = {"inside": 0, "outside": 0}
+    play = make_play(strategy, game, result, lookahead_s, time_dep=time_dep)
     if inside_play not in INSIDE_PLAYS:
         raise InputError(f"inside_play must be one of {', '.join(INSIDE_PLAYS)}, got {inside_play!r}")
     if inside_play == "hit_time" and hit is None:
@@ -306,6 +323,11 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
             sim = _simulate(game, play_in if side == "inside" else play, player, evader, state,
                             long_duration, dt)
             t_cap = float(sim.capture_time) if sim.captured else None
+            if obstacle is not None and t_cap is not None:
+                states_run = game.to_game(sim.pursuer, sim.evader)
+                if first_obstacle_entry(obstacle, result.grid, states_run, sim.times, horizon) < t_cap:
+                    t_cap = None                 # captured only after the state crossed an obstacle
+                    through_obstacle[side] += 1
             if side == "inside":
                 ok = t_cap is not None and t_cap <= horizon + tolerance
             else:
@@ -347,10 +369,15 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
             rep["min_distance_m"] = stats([r[2] for r in rows])
             rep["capture_time_s"] = stats(caps)
         rep["misses"] = misses
+        rep["misses_total"] = int(n - agree)
+        rep["misses_listed"] = len(misses)
+        if obstacle is not None:
+            rep["captures_through_obstacle"] = through_obstacle[side]
         side_reports[side] = rep
 
     data = dict(
-        result=meta.get("preset") or meta.get("game"),
+        result_name=meta.get("preset") or meta.get("game"),
+        result_file=None if path is None else str(path),
         game=game.name,
         parameters=game.parameters(),
         pursuer=dict(kind=pursuer, speed_mps=float(player.speed),
@@ -359,11 +386,13 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
                      friction=mu if pursuer != "kinematic" else None),
         settings=dict(samples=int(samples), margin=margin, band=band if math.isfinite(band) else None,
                       seed=int(seed), dt_s=dt, strategy=strategy,
-                      time_dependent=time_dependent(result),
+                      time_dependent=time_dep, policy=policy,
                       inside_play=inside_play,
                       lookahead_s=lookahead_s if strategy == "lookahead" else None, horizon_s=horizon,
                       mode=mode, tolerance_s=tolerance,
                       long_duration_s=long_duration),
+        play=dict(policy="time-dependent" if time_dep else "stationary", reason=policy_info["reason"],
+                  forced=policy_info["forced"]),
         inside=side_reports["inside"],
         outside=side_reports["outside"],
     )
@@ -371,6 +400,10 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     if pursuer != "kinematic" and not _close(player.max_turn_rate, game.pursuer_turn_rate, 0.02):
         notes.append(f"the slipping robot's equivalent turn bound {player.max_turn_rate:.4g} rad/s differs from "
                      f"the game's w1_max {game.pursuer_turn_rate:.4g} rad/s: the set was computed for another pursuer")
+    if obstacle is not None:
+        notes.append("reach-avoid: a run counts as a capture only if the capture comes before the game state "
+                     f"first enters an obstacle ({through_obstacle['inside']} inside and {through_obstacle['outside']} "
+                     "outside runs were captured only through one)")
     if mode == "brs":
         notes.append("the result is a reach set (BRS), not a tube: inside means capture at time-to-go T "
                      "exactly; the check uses capture by T")
@@ -382,11 +415,16 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
                 hint = (" (inside the set but outside the capture circle, V < -margin: where the set is "
                         "thinner than the margin, give a smaller margin)")
             notes.append(f"only {found} {side} states found in the sampling band{hint}")
+    for side in ("inside", "outside"):
+        r = side_reports[side]
+        if r["misses_total"] > r["misses_listed"]:
+            notes.append(f"{side}: {r['misses_total']} disagreements, the first {r['misses_listed']} listed in "
+                         f"'misses' (max_misses={max_misses})")
     data["notes"] = notes
     if named:
         data["named"] = named_initial_conditions(result, game, pursuer=player, duration=long_duration, dt=dt,
                                                  strategy=strategy, lookahead_s=lookahead_s,
-                                                 inside_play=inside_play)
+                                                 inside_play=inside_play, time_dep=time_dep)
     data["wall_time_s"] = time.perf_counter() - t_start
     return ValidationReport(data, trajectories)
 
