@@ -31,18 +31,60 @@ parameters (:attr:`games.base.Game.PARAMETERS`); no game is named here.
 """
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
-import math
-import os
+import signal
 import sys
-import warnings
+
+_pending_signal = []
+
+if __name__ == "__main__":  # `python -m cli`: note a signal that arrives while the modules load
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_sig, lambda signum, frame: _pending_signal.append(signum))
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import warnings  # noqa: E402
 
 PROG = "hjreach"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 EXIT_BROKEN_PIPE = 141          # 128 + SIGPIPE, what a shell reports for a tool cut off by `head`
+
+
+# --------------------------------------------------------------------------- signals
+# Ctrl-C and SIGTERM must be honoured at any moment.  Some imports (trimesh's optional
+# dependencies) catch BaseException while they run, so a KeyboardInterrupt raised inside them is
+# lost: the handler also records the signal, and :func:`interruption_point` (called after the
+# heavy imports, in progress callbacks and before output lands) raises it again.
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C (temporary files removed) but ending with status 143."""
+
+
+def _on_signal(signum, frame):
+    _pending_signal.append(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def install_signal_handlers():
+    """SIGINT and SIGTERM raise (and record) an interruption; see :func:`interruption_point`."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.signal(sig, _on_signal)
+        except (ValueError, OSError):  # not the main thread
+            pass
+
+
+def interruption_point():
+    """Raise the interruption a signal asked for, if a swallowing import ate it."""
+    if _pending_signal:
+        signum = _pending_signal[-1]
+        _pending_signal.clear()
+        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
 class UsageError(Exception):
@@ -165,6 +207,7 @@ def load_result(path: str):
     """An hjreach result from a ``.npz`` file, or a one-line usage error."""
     import hjreach
 
+    interruption_point()
     if not path.lower().endswith(".npz"):
         raise UsageError(f"{path!r} is not an hjreach result (expected a .npz file)")
     try:
@@ -183,6 +226,7 @@ def _progress_bar(quiet: bool):
                bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed} elapsed, ETA {remaining}]")
 
     def progress(tau, horizon, steps):
+        interruption_point()
         bar.total = horizon
         bar.n = tau
         bar.set_description_str(f"time-to-go {tau:.3f}/{horizon:g} s, {steps} steps", refresh=False)
@@ -315,6 +359,8 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
     p.add_argument("--rk", type=int, choices=sorted(hjreach.TIME_INTEGRATORS.values()),
                    help="TVD Runge-Kutta order")
     p.add_argument("--cfl", type=positive("--cfl"), help="CFL number in (0, 1]")
+    p.add_argument("--force", action="store_true",
+                   help="go on even when the up-front estimate exceeds 10^7 time steps or 80%% of the free memory")
 
 
 def _add_solve(subparsers):
@@ -444,14 +490,18 @@ def _cmd_solve(args) -> int:
     out = check_output_path(args.out, ".npz")
     settings = scenario.settings(**({"cfl": cfl} if cfl is not None else {}),
                                  dtype="float32" if args.float32 else "float64")
-    scenario.grid.check_memory(settings.dtype)
+    if not args.force:
+        scenario.grid.check_memory(settings.dtype)
     if args.times is not None:
         bad = [t for t in args.times if not 0 < t <= scenario.horizon]
         if bad:
             raise UsageError(f"--times must lie in (0, horizon={scenario.horizon:g}], got {bad}")
+    from hjreach.guard import allow_large
+
+    interruption_point()
     progress, close = _progress_bar(args.quiet)
     try:
-        with warnings.catch_warnings(record=True) as caught:
+        with warnings.catch_warnings(record=True) as caught, (allow_large() if args.force else _nothing()):
             warnings.simplefilter("always", DomainClippingWarning)
             result = run_scenario(scenario, settings=settings, pursuer_model=model, progress=progress,
                                   times=args.times, keep="all" if args.times else "last",
@@ -459,8 +509,8 @@ def _cmd_solve(args) -> int:
     finally:
         close()
     for w in caught:
-        if issubclass(w.category, DomainClippingWarning):
-            print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+        if w.category.__module__.split(".")[0] in ("hjreach", "games", "wmr"):
+            print(f"{PROG}: warning: {' '.join(str(w.message).split())}", file=sys.stderr)
     path = result.save(out)
     meta = result.metadata
     summary = {
@@ -618,7 +668,8 @@ def _cmd_run(args) -> int:
         options["lo"], options["hi"] = args.domain
     scenario, model = default_run_scenario(**options)        # validates before any work
     settings = scenario.settings(**({"cfl": args.cfl} if args.cfl is not None else {}))
-    scenario.grid.check_memory(settings.dtype)
+    if not args.force:
+        scenario.grid.check_memory(settings.dtype)
     progress, close = _progress_bar(args.quiet)
     bars = []
 
@@ -634,11 +685,22 @@ def _cmd_run(args) -> int:
         if not args.json and not args.quiet:
             print(f"{PROG} run: {line}", file=sys.stderr)
 
+    from hjreach.runfolder import FolderBusyError, staged_folder
+
+    interruption_point()  # a Ctrl-C swallowed by the imports above
+    from hjreach.guard import allow_large
+
     try:
-        summary = run_pipeline(out, scenario=scenario, pursuer_model=model, cfl=args.cfl,
-                               pursuers=args.pursuers, samples=args.samples, margin=args.margin,
-                               band=args.band, seed=args.seed, mesh=mesh, progress=progress,
-                               validation_progress=validation_progress, log=log)
+        with staged_folder(out, info={"command": "hjreach run"}) as stage, \
+                (allow_large() if args.force else _nothing()):
+            summary = run_pipeline(stage, scenario=scenario, pursuer_model=model, cfl=args.cfl,
+                                   pursuers=args.pursuers, samples=args.samples, margin=args.margin,
+                                   band=args.band, seed=args.seed, mesh=mesh, progress=progress,
+                                   validation_progress=validation_progress, log=log)
+            interruption_point()
+            summary = _replace_paths(summary, str(stage), str(out))
+    except FolderBusyError as exc:
+        raise UsageError(str(exc)) from None
     finally:
         close()
         for c in bars:
@@ -648,6 +710,23 @@ def _cmd_run(args) -> int:
     else:
         print(format_run_summary(summary))
     return 0
+
+
+def _nothing():
+    import contextlib
+
+    return contextlib.nullcontext()
+
+
+def _replace_paths(obj, old, new):
+    """The run summary names the staging folder; name the final one."""
+    if isinstance(obj, str):
+        return obj.replace(old, new)
+    if isinstance(obj, dict):
+        return {k: _replace_paths(v, old, new) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_replace_paths(v, old, new) for v in obj)
+    return obj
 
 
 # --------------------------------------------------------------------------- mesh
@@ -885,9 +964,38 @@ def _add_validate(subparsers):
                         "(default): time-dependent when times are stored, stationary when the tube had "
                         "converged, else refuse and print the solve command that stores the times")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--force", action="store_true",
+                   help="go on even when the estimate exceeds 10^7 simulated steps or 10^6 samples")
     p.add_argument("--plot", metavar="FILE.png", help="draw a few trajectories")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_validate)
+
+
+#: Largest simulated steps (samples x 2 sides x steps per run) and samples of one validate.
+VALIDATE_STEP_LIMIT = 10_000_000
+VALIDATE_SAMPLE_LIMIT = 1_000_000
+
+
+def check_validation_size(result, samples, dt, long_factor, force=False):
+    """Refuse, before any work, a validation step larger than a tenth of the horizon or one
+    whose simulated step count is beyond :data:`VALIDATE_STEP_LIMIT` (unless ``force``)."""
+    horizon = float(result.metadata.get("horizon") or result.times[-1])
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise UsageError(f"validate: the result's horizon {horizon!r} is not a positive number")
+    if dt > horizon / 10:
+        raise UsageError(f"--dt {dt:g} s is too coarse for the horizon {horizon:g} s: it must be at most a tenth "
+                         f"of it ({horizon / 10:g} s)")
+    per_run = math.ceil(long_factor * horizon / dt)
+    total = 2 * samples * per_run
+    if force:
+        return
+    if samples > VALIDATE_SAMPLE_LIMIT:
+        raise UsageError(f"--samples {samples} is beyond {VALIDATE_SAMPLE_LIMIT:.0e} states per side; give fewer "
+                         "or --force")
+    if total > VALIDATE_STEP_LIMIT:
+        raise UsageError(f"validate would simulate about {total:.3g} steps (2 x {samples} runs of {per_run} steps of "
+                         f"{dt:g} s over {long_factor:g} x {horizon:g} s), beyond {VALIDATE_STEP_LIMIT:.0e}; use a "
+                         "larger --dt, fewer --samples, or --force")
 
 
 def _cmd_validate(args) -> int:
@@ -899,6 +1007,7 @@ def _cmd_validate(args) -> int:
         check_output_path(args.plot, ".png", "--plot")
     if args.long_factor < 1:
         raise UsageError(f"--long-factor must be >= 1, got {args.long_factor:g}")
+    check_validation_size(result, args.samples, args.dt, args.long_factor, args.force)
     game_from_result(result)
     inside_play = args.inside_play.replace("-", "_")
     if inside_play == "hit_time" and result.hit_time is None:
@@ -1159,6 +1268,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """hjreach's own warnings in one line; others as Python shows them."""
+    if category.__module__.split(".")[0] in ("hjreach", "games", "wmr"):
+        print(f"{PROG}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def _start():
+    """What the program sets before any heavy import (see :mod:`hjreach.runtime`)."""
+    install_signal_handlers()
+    warnings.showwarning = _show_warning
+    text = os.environ.get("NUMBA_NUM_THREADS")
+    if text is not None and text.strip() != "":
+        try:
+            ok = int(text.strip()) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise UsageError(f"environment variable NUMBA_NUM_THREADS must be an integer >= 1, got {text!r}")
+    from hjreach.runtime import configure_threads
+
+    configure_threads()
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status.
 
@@ -1166,15 +1300,28 @@ def main(argv=None) -> int:
     stderr and status 2; with ``--traceback`` they show their traceback.  Any other
     exception is a bug and is not caught.
     """
-    from hjreach.errors import InputError
-
     argv = list(sys.argv[1:] if argv is None else argv)
     traceback = "--traceback" in argv
     argv = [a for a in argv if a != "--traceback"]
+    input_errors = (UsageError,)
     try:
+        _start()  # checks the environment before numba is imported
+        from hjreach.errors import InputError
+
+        input_errors = (UsageError, InputError)
+        interruption_point()
         args = build_parser().parse_args(argv)
-        return int(args.func(args) or 0)
-    except (UsageError, InputError) as exc:
+        interruption_point()
+        status = int(args.func(args) or 0)
+        interruption_point()
+        return status
+    except Terminated:
+        print(f"{PROG}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except input_errors as exc:
         if traceback:
             raise
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
@@ -1188,9 +1335,6 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -180,7 +180,7 @@ def load_scenario_file(path) -> ScenarioFile:
     if "rk" in solver:
         orders = {n: name for name, n in hjreach.TIME_INTEGRATORS.items()}
         rk = solver["rk"]
-        if isinstance(rk, bool) or rk not in orders:
+        if isinstance(rk, bool) or not isinstance(rk, int) or rk not in orders:
             raise InputError(f"{where}: solver.rk must be {', '.join(map(str, sorted(orders)))}, got {rk!r}")
         overrides["time_integrator"] = orders[rk]
     for key in ("horizon", "mode", "scheme", "time_integrator", "dissipation", "convergence_tol"):
@@ -208,8 +208,10 @@ def load_scenario_file(path) -> ScenarioFile:
             missing = sorted({"speed_mps", "friction"} - set(pursuer))
             if missing:
                 raise InputError(f"[pursuer] needs {', '.join(missing)}")
-            if "v1" in params:
-                raise InputError("give either parameters.v1 or a [pursuer] table, not both")
+            clash = sorted(k for k in ("v1", "R", "R1", "w1_max") if k in params)
+            if clash:
+                raise InputError(f"the [pursuer] table sets the pursuer, and so do parameters "
+                                 f"{', '.join(clash)}: give one or the other")
             scenario, model = with_slipping_pursuer(scenario, pursuer["speed_mps"], pursuer["friction"],
                                                     pursuer.get("method", "formula"))
         cfl = solver.get("cfl")

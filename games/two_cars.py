@@ -187,6 +187,7 @@ class TwoCars(Game):
                    dict(v1=2.0, v2=2.0, R1=1.3, R2=2.0, l=0.48), "escape (against pure pursuit)"),
     )
     bounds_depend_on_p = False
+    periods = {"psi": 2 * math.pi}  # psi is a relative heading (checked against a periodic axis)
     control_bounds = ("pursuer: turn fraction u1 in [-1, 1], w1 = w1_max u1; "
                       "evader: u2 in [-1, 1], w2 = w2_max u2 (+ counter-clockwise)")
     hamiltonian = staticmethod(hamiltonian)

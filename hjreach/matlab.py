@@ -123,8 +123,16 @@ def export_mat(result: Result, path, *, all_times: bool = True) -> Path:
     else:
         contents["data"] = value
         contents["tau"] = times[-1:].reshape(1, -1) if times.size else np.zeros((1, 0))
+    for name, arr in (("value", contents["data"]), ("tau", contents["tau"])):
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            raise InputError(f"result {name} holds {int(bad.sum())} non-finite number(s) (NaN or inf): refusing to "
+                             f"export them to {str(path)!r}; re-solve the problem")
     if result.hit_time is not None:
-        contents["hit_time"] = grid.check_values(result.hit_time, "result.hit_time").astype(np.float64)
+        hit = grid.check_values(result.hit_time, "result.hit_time").astype(np.float64)
+        if np.isnan(hit).any() or np.any(hit < 0):
+            raise InputError(f"result hit_time holds NaN or negative times: refusing to export to {str(path)!r}")
+        contents["hit_time"] = hit  # inf: never reached (ToolboxLS users test isinf)
     contents["metadata"] = json.dumps(result.metadata, default=_json_default)
     return atomic_write(path, lambda fh: scipy.io.savemat(fh, contents, do_compression=True,
                                                           oned_as="column"), suffix=".mat.tmp")
@@ -187,13 +195,27 @@ def _cell_items(obj, dim):
 
 
 def _read(path, periodic):
+    """:func:`_read_checked`, with every decoding error turned into one ResultFileError."""
+    try:
+        return _read_checked(path, periodic)
+    except ResultFileError:
+        raise
+    except Exception as exc:  # zlib, scipy's MatReadError, a struct of the wrong kind, ...
+        detail = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise ResultFileError(f"{str(path)!r} is corrupt or not an hjreach result ({type(exc).__name__}: "
+                              f"{detail})") from None
+
+
+def _read_checked(path, periodic):
     path = Path(path)
     if not path.is_file():
         raise ResultFileError(f"MATLAB file {str(path)!r} does not exist")
     try:
         mat = scipy.io.loadmat(path, simplify_cells=True)
-    except (ValueError, OSError, TypeError, NotImplementedError) as exc:
-        raise ResultFileError(f"{str(path)!r} is not a readable MAT file ({exc})") from None
+    except Exception as exc:
+        detail = " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise ResultFileError(f"{str(path)!r} is corrupt or not an hjreach result (not a readable MAT file: "
+                              f"{detail})") from None
     if "g" not in mat or "data" not in mat:
         missing = [k for k in ("g", "data") if k not in mat]
         raise ResultFileError(f"{str(path)!r} is not a ToolboxLS/helperOC file: missing {', '.join(missing)}")
@@ -232,7 +254,7 @@ def _read(path, periodic):
     if periodic is not None:
         per = tuple(bool(p) for p in periodic)
     if len(per) != dim:
-        raise InputError(f"periodic must have {dim} entries (one per axis), got {len(per)}")
+        raise ResultFileError(f"{str(path)!r}: periodic must have {dim} entries (one per axis), got {len(per)}")
     # data shape: grid shape, or grid shape plus a time axis last
     shape = tuple(int(k) for k in n)
     if dim == 1 and data.ndim == 2 and 1 in data.shape:
