@@ -1,0 +1,279 @@
+"""Running a sweep on Dask (``dask.distributed``): a LocalCluster by default, any cluster by address.
+
+:func:`run_sweep` expands the spec into cases, skips those already finished (``resume``),
+submits one Dask task per remaining case (:func:`games.sweep.task.safe_run_case`), and, as
+each one finishes, adds its row to the summary and rewrites ``summary.csv`` /
+``summary.parquet`` atomically, so that an interrupted sweep keeps every finished case.
+
+Engines
+-------
+* default: a :class:`distributed.LocalCluster` started for the sweep and closed after it:
+  worker *processes* (``workers``, default the number of CPU cores this process may use
+  divided by the numba threads per case), each running one case at a time with
+  ``threads_per_worker`` numba threads (default 1: on a shared machine, processes scale
+  better than threads, and a case's kernels then compile once per worker process and come
+  from numba's disk cache after that).
+* ``scheduler="tcp://host:8786"``: connect to a running cluster (``dask scheduler`` on one
+  machine, ``dask worker tcp://host:8786`` on each worker machine) and leave it running.
+  Every worker needs hjreach importable (installed, or its checkout on ``PYTHONPATH``), the
+  output folder reachable at the same path (a shared file system), and a writable kernel cache
+  (numba's ``__pycache__`` next to the installed package, or ``NUMBA_CACHE_DIR``; generated
+  modules in ``HJREACH_CACHE_DIR``); each worker compiles the kernels once, on its first case.
+* ``client=``: an existing :class:`distributed.Client` (tests use an in-process one).
+
+Faults
+------
+A case's own failure (impossible parameters, a failed solve, a set touching the domain edge)
+comes back as a row with its status and error and the sweep goes on.  A worker that dies is
+Dask's to handle: the scheduler re-runs its case elsewhere (``distributed.scheduler.allowed-failures``
+times) and ``retries`` re-runs a task that raised; a case that still fails is recorded with
+``status = "lost"``.  Ctrl-C cancels the remaining cases, leaves the summary of the finished
+ones, and ``resume=True`` then runs only the rest: a case counts as finished when its folder
+holds ``row.json`` (written after ``result.npz``) with the same hash and status ``ok``.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import table
+from .spec import SweepSpec, load_spec
+from .task import case_folder, error_row
+
+__all__ = ["run_sweep", "SweepOutcome", "default_workers", "finished_rows", "SPEC_FILE"]
+
+SPEC_FILE = "sweep.json"
+
+
+@dataclass
+class SweepOutcome:
+    """What :func:`run_sweep` did: all rows (finished now or before), counts, files, wall time."""
+
+    rows: list
+    ran: int
+    skipped: int
+    failed: int
+    wall_s: float
+    files: dict = field(default_factory=dict)
+    engine: str = ""
+    limits: list = field(default_factory=list)
+
+    def summary(self) -> str:
+        ok = sum(r.get("status") == "ok" for r in self.rows)
+        lines = [f"{len(self.rows)} cases: {ok} ok, {self.failed} failed, {self.skipped} skipped as finished "
+                 f"(resume), {self.ran} run in {self.wall_s:.1f} s on {self.engine}"]
+        for r in self.rows:
+            if r.get("status") != "ok":
+                lines.append(f"  {r['case_id']}: {r.get('status')}: {r.get('error')}")
+        for key, path in self.files.items():
+            lines.append(f"{key}: {path}")
+        return "\n".join(lines)
+
+
+def default_workers(threads_per_worker: int = 1) -> int:
+    """Worker processes for a LocalCluster: the usable CPU cores over the threads per case."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:
+        cores = os.cpu_count() or 1
+    return max(1, cores // max(1, int(threads_per_worker)))
+
+
+def _import_dask():
+    try:
+        import distributed
+    except ImportError:
+        raise ValueError("sweeps run on Dask: install it with  pip install 'hjreach[sweep]'  "
+                         "(dask[distributed] and pyarrow)") from None
+    return distributed
+
+
+def _case_dict(case):
+    return {"case_id": case.case_id, "hash": case.hash, "index": case.index, "values": case.values}
+
+
+def finished_rows(out_dir, cases) -> dict:
+    """case_id -> row of the cases already finished in ``out_dir`` (same hash, status ok, result there)."""
+    done = {}
+    for case in cases:
+        folder = case_folder(out_dir, case.case_id)
+        path = folder / "row.json"
+        if not path.is_file() or not (folder / "result.npz").is_file():
+            continue
+        try:
+            row = json.loads(path.read_text())
+        except (OSError, ValueError):
+            continue
+        if row.get("hash") == case.hash and row.get("status") == "ok":
+            done[case.case_id] = row
+    return done
+
+
+def _clean_partial(out_dir):
+    """Remove temporary files a killed worker may have left (never a finished file)."""
+    for tmp in Path(out_dir, "cases").glob("*/.*.tmp"):
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+
+
+def _prepare_out(out_dir, spec, resume):
+    from hjreach import atomic_write
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {str(out)!r} is a file, not a folder")
+    marker = out / SPEC_FILE
+    if marker.exists() and not resume:
+        raise ValueError(f"--out {str(out)!r} already holds a sweep; pass --resume to finish it or choose "
+                         "another folder")
+    (out / "cases").mkdir(parents=True, exist_ok=True)
+    blob = json.dumps(spec.to_dict(), indent=1, default=str).encode()
+    atomic_write(marker, lambda fh: fh.write(blob), suffix=".json.tmp")
+    return out
+
+
+def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, client=None, resume: bool = False,
+              threads_per_worker: int = None, progress: bool = True, plots: bool = True, log=None,
+              cluster_kwargs: dict = None) -> SweepOutcome:
+    """Run a sweep (a :class:`SweepSpec`, a spec file or a shipped spec's name) into ``out_dir``.
+
+    Parameters
+    ----------
+    spec : SweepSpec or str or Path
+    out_dir : str or Path
+        Gets ``sweep.json``, ``cases/<case-id>/{result.npz,row.json}``, ``summary.csv``,
+        ``summary.parquet`` and the plots.
+    workers : int, optional
+        LocalCluster worker processes (default :func:`default_workers`).
+    scheduler : str, optional
+        Address of a running Dask scheduler to use instead of a LocalCluster.
+    client : distributed.Client, optional
+        Use this client (and leave it open).
+    resume : bool
+        Continue a sweep in ``out_dir``: skip its finished cases.
+    threads_per_worker : int, optional
+        Numba threads per case (default the spec's ``run.threads_per_worker``, 1).
+    progress : bool
+        Show a progress bar over cases (tqdm, on stderr).
+    plots : bool
+        Draw the spec's plots at the end (:func:`games.sweep.plots.make_plots`).
+    log : callable(str), optional
+    cluster_kwargs : dict, optional
+        Extra keyword arguments of the LocalCluster.
+    """
+    if not isinstance(spec, SweepSpec):
+        spec = load_spec(spec)
+    if sum(x is not None for x in (workers, scheduler, client)) > 1:
+        raise ValueError("give at most one of workers (a LocalCluster), scheduler (an address) or client")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    threads = spec.run["threads_per_worker"] if threads_per_worker is None else threads_per_worker
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads_per_worker must be an integer >= 1, got {threads!r}")
+    say = log or (lambda line: None)
+    cases = spec.expand()
+    out = _prepare_out(out_dir, spec, resume)
+    axes = list(spec.axes) if spec.combine == "product" else sorted({k for c in spec.cases for k in c})
+    done = finished_rows(out, cases) if resume else {}
+    _clean_partial(out)
+    rows = {cid: r for cid, r in done.items()}
+    todo = [c for c in cases if c.case_id not in done]
+    distributed = _import_dask()
+    t0 = time.perf_counter()
+    own_cluster = None
+    if client is None:
+        if scheduler is not None:
+            client = distributed.Client(scheduler, timeout="20s")
+            engine = f"the cluster at {scheduler} ({len(client.scheduler_info()['workers'])} workers)"
+        else:
+            n = default_workers(threads) if workers is None else workers
+            kw = dict(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                      silence_logs=logging.ERROR, env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": "1"})
+            kw.update(cluster_kwargs or {})
+            own_cluster = distributed.LocalCluster(**kw)
+            client = distributed.Client(own_cluster)
+            engine = f"a LocalCluster of {n} worker process{'es' if n != 1 else ''} x {threads} numba thread(s)"
+        own_client = True
+    else:
+        own_client = False
+        engine = f"the given client ({len(client.scheduler_info()['workers'])} workers)"
+    say(f"sweep {spec.name}: {len(cases)} cases, {len(done)} finished before, {len(todo)} to run on {engine}")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(cases), initial=len(done), desc=f"sweep {spec.name}", unit="case", leave=True)
+    from .task import safe_run_case
+
+    files = {}
+    failed = 0
+    limit_rows = []
+    futures = {}
+    try:
+        token = uuid.uuid4().hex[:8]
+        for c in todo:
+            fut = client.submit(safe_run_case, spec.base, spec.measures, _case_dict(c), str(out.resolve()), threads,
+                                key=f"hjreach-sweep-{c.case_id}-{token}", retries=spec.run["retries"], pure=False)
+            futures[fut] = c
+        limit_futs = []
+        if spec.limit is not None:
+            from .limits import limit_values, run_limit
+
+            for v in limit_values(spec):
+                limit_futs.append(client.submit(run_limit, spec.base, spec.limit, v, threads,
+                                                key=f"hjreach-limit-{v}-{token}", pure=False))
+        for fut in distributed.as_completed(list(futures)):
+            c = futures.pop(fut)
+            if fut.status == "finished":
+                row = fut.result()
+            else:
+                exc = fut.exception()
+                row = error_row(_case_dict(c), "lost", f"case {c.case_id} ({c.label()}): "
+                                f"{type(exc).__name__}: {exc}")
+            if row.get("status") != "ok":
+                failed += 1
+            rows[c.case_id] = row
+            files = table.write_summary(out, rows.values(), axes)
+            if bar is not None:
+                bar.update(1)
+        for fut in limit_futs:
+            try:
+                limit_rows.append(fut.result())
+            except Exception as exc:  # noqa: BLE001 - a failed reference solve does not void the sweep
+                limit_rows.append({"status": "error", "error": f"{type(exc).__name__}: {exc}"})
+        if limit_rows:
+            from .limits import write_limits
+
+            files["limits"] = str(write_limits(out, limit_rows))
+    except KeyboardInterrupt:
+        for fut in futures:
+            fut.cancel()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        if rows:
+            files = {**files, **table.write_summary(out, rows.values(), axes)}
+        if own_client:
+            client.close()
+        if own_cluster is not None:
+            own_cluster.close()
+    wall = time.perf_counter() - t0
+    all_rows = sorted(rows.values(), key=lambda r: r["index"])
+    if plots and all_rows:
+        from .plots import make_plots
+
+        try:
+            for p in make_plots(out):
+                files[f"plot {Path(p).stem}"] = str(p)
+        except (ValueError, KeyError) as exc:
+            say(f"no plots: {exc}")
+    return SweepOutcome(rows=all_rows, ran=len(todo), skipped=len(done), failed=failed, wall_s=wall,
+                        files=files, engine=engine, limits=limit_rows)

@@ -1,0 +1,316 @@
+"""Sweep specifications: a base scenario, axes to vary, measures, and the cases they make.
+
+A sweep is written in TOML::
+
+    name = "my-sweep"
+    description = "free text"
+    combine = "product"            # every combination of the axes; or "list": the [[cases]] below
+
+    [base]                         # the scenario every case starts from: the scenario-file format
+    preset = "hc-limited"          #   (preset or game, [base.parameters], [base.pursuer],
+    [base.parameters]              #   [base.grid], [base.solver]) or scenario = "file.toml"
+    v1 = 1.0
+    l = 0.25
+    [base.grid]
+    lo = [-2.0, -2.0]
+    hi = [2.0, 2.0]
+    shape = 101
+    [base.solver]
+    horizon = 6.0
+
+    [axes]                         # name = list of values, or a table:
+    g = {linspace = [0.2, 0.95, 12]}   #   {linspace = [a, b, n]}, {logspace = [a, b, n]}
+    l_over_R = [0.05, 0.1, 0.2]        #   (logspace: a and b are the end values, not exponents)
+
+    # [[cases]]                    # with combine = "list": one table of axis values per case
+    # g = 0.5
+    # l_over_R = 0.1
+
+    [measures]
+    subdivisions = 4               # samples per cell and axis of the sub-cell volume
+    growth_interval_s = 1.0        # growth of the set over the last interval of the horizon
+    growth_tol = 0.02              # relative growth below which the set counts as converged
+    boundary = "error"             # a set touching the domain edge: "error" (the case fails) or "record"
+    validate = 0                   # closed-loop validation samples per side (0: none)
+    [measures.directions]          # reach of the set from the origin along named directions
+    ahead = [0.0, 1.0]
+
+    [run]
+    threads_per_worker = 1         # numba threads per case
+    retries = 1                    # Dask retries of a case whose task raised or whose worker died
+
+    [[plots]]                      # drawn at the end and by `hjreach sweep-plot`
+    kind = "lines"                 # a measure against one axis, one line per value of another
+    x = "friction"
+    y = "volume"
+    lines = "speed_mps"
+    logx = true
+
+What the axes may name is listed by :func:`games.sweep.adapter.axis_names`.  Each case gets an
+id ``<index>-<hash>`` where the hash is of the case's full specification (the resolved base,
+its axis values, the measures): ``--resume`` skips a case whose hash has a finished result.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import adapter
+
+__all__ = ["SweepSpec", "Case", "load_spec", "spec_from_dict", "shipped_specs", "SPEC_FOLDER",
+           "MEASURE_DEFAULTS", "FORMAT_VERSION"]
+
+#: Folder of the sweep specs shipped with hjreach (runnable by name).
+SPEC_FOLDER = Path(__file__).resolve().parent / "specs"
+#: Bumped when the meaning of a case's result changes (it is part of every case hash).
+FORMAT_VERSION = 1
+
+MEASURE_DEFAULTS = dict(subdivisions=4, growth_interval_s=None, growth_tol=0.02, boundary="error",
+                        validate=0, directions={})
+RUN_DEFAULTS = dict(threads_per_worker=1, retries=1)
+_TOP_KEYS = {"name", "description", "combine", "base", "axes", "cases", "measures", "run", "plots", "limit"}
+_PLOT_KEYS = {"kind", "x", "y", "lines", "logx", "logy", "flag", "curve", "limit", "title", "file"}
+_LIMIT_KEYS = {"kind", "by", "shape", "half_width"}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case of a sweep: its index, its axis values and its id (``index-hash``)."""
+
+    index: int
+    values: dict
+    hash: str
+
+    @property
+    def case_id(self) -> str:
+        return f"{self.index:04d}-{self.hash[:12]}"
+
+    def label(self) -> str:
+        return ", ".join(f"{k}={_fmt(v)}" for k, v in self.values.items())
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A parsed sweep (see the module notes); build one with :func:`load_spec` or
+    :func:`spec_from_dict`."""
+
+    name: str
+    base: dict
+    axes: dict
+    cases: tuple
+    combine: str = "product"
+    description: str = ""
+    measures: dict = field(default_factory=lambda: dict(MEASURE_DEFAULTS))
+    run: dict = field(default_factory=lambda: dict(RUN_DEFAULTS))
+    plots: tuple = ()
+    limit: dict = None
+    source: str = ""
+
+    @property
+    def game(self) -> str:
+        return adapter.game_of(self.base)
+
+    def expand(self) -> list:
+        """The cases, in order (product of the axes, or the listed cases)."""
+        if self.combine == "product":
+            names = list(self.axes)
+            combos = itertools.product(*(self.axes[n] for n in names)) if names else [()]
+            values = [dict(zip(names, combo)) for combo in combos]
+        else:
+            values = [dict(c) for c in self.cases]
+        out = []
+        for i, v in enumerate(values):
+            out.append(Case(i, v, case_hash(self, v)))
+        return out
+
+    def to_dict(self) -> dict:
+        return dict(name=self.name, description=self.description, combine=self.combine, base=self.base,
+                    axes=self.axes, cases=list(self.cases), measures=self.measures, run=self.run,
+                    plots=list(self.plots), limit=self.limit, source=self.source)
+
+
+def _canonical(obj):
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=float)
+
+
+def case_hash(spec: SweepSpec, values: dict) -> str:
+    """SHA-256 of everything that determines a case's result."""
+    payload = {"format": FORMAT_VERSION, "base": spec.base, "values": values,
+               "measures": {k: spec.measures[k] for k in sorted(spec.measures)}}
+    return hashlib.sha256(_canonical(payload).encode()).hexdigest()
+
+
+def _axis_values(name, spec, where):
+    if isinstance(spec, list):
+        if not spec:
+            raise ValueError(f"{where}: axis {name} has no values")
+        return [_plain(v) for v in spec]
+    if isinstance(spec, dict):
+        kinds = sorted(set(spec) & {"linspace", "logspace", "values"})
+        extra = sorted(set(spec) - {"linspace", "logspace", "values"})
+        if len(kinds) != 1 or extra:
+            raise ValueError(f"{where}: axis {name} must be a list or one of {{linspace = [a, b, n]}}, "
+                             f"{{logspace = [a, b, n]}}, {{values = [...]}}; got {spec!r}")
+        kind = kinds[0]
+        arg = spec[kind]
+        if kind == "values":
+            return _axis_values(name, arg, where)
+        if (not isinstance(arg, list) or len(arg) != 3 or not all(isinstance(a, (int, float)) and
+                                                                 not isinstance(a, bool) for a in arg)
+                or not isinstance(arg[2], int) or arg[2] < 1):
+            raise ValueError(f"{where}: axis {name}: {kind} needs [first, last, count] with count an "
+                             f"integer >= 1, got {arg!r}")
+        a, b, n = float(arg[0]), float(arg[1]), int(arg[2])
+        if kind == "logspace":
+            if not (a > 0 and b > 0):
+                raise ValueError(f"{where}: axis {name}: logspace end values must be > 0, got {a!r}, {b!r}")
+            vals = np.geomspace(a, b, n)
+        else:
+            vals = np.linspace(a, b, n)
+        return [float(f"{v:.12g}") for v in vals]
+    return [_plain(spec)]
+
+
+def _plain(v):
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, float) and not math.isfinite(v):
+        return v
+    return v
+
+
+def spec_from_dict(data: dict, where: str = "sweep", folder: Path = None) -> SweepSpec:
+    """Build a :class:`SweepSpec` from a parsed TOML table (ValueError naming the entry at fault)."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: a sweep must be a table")
+    unknown = sorted(set(data) - _TOP_KEYS)
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(_TOP_KEYS))}")
+    if "base" not in data:
+        raise ValueError(f"{where}: a sweep needs a [base] table (the scenario every case starts from)")
+    base = adapter.resolve_base(data["base"], f"{where}: [base]", folder)
+    game = adapter.game_of(base)
+    allowed = adapter.axis_names(game)
+    combine = data.get("combine", "product" if "cases" not in data else "list")
+    if combine not in ("product", "list"):
+        raise ValueError(f"{where}: combine must be 'product' or 'list', got {combine!r}")
+    axes_in = data.get("axes", {})
+    if not isinstance(axes_in, dict):
+        raise ValueError(f"{where}: [axes] must be a table")
+    axes = {}
+    for name, vals in axes_in.items():
+        if name not in allowed:
+            raise ValueError(f"{where}: unknown axis {name!r} for game {game}; allowed: {', '.join(allowed)}")
+        axes[name] = _axis_values(name, vals, where)
+    cases = data.get("cases", [])
+    if combine == "list":
+        if axes:
+            raise ValueError(f"{where}: combine = 'list' takes its cases from [[cases]]; remove [axes]")
+        if not isinstance(cases, list) or not cases:
+            raise ValueError(f"{where}: combine = 'list' needs at least one [[cases]] table")
+        for i, c in enumerate(cases):
+            if not isinstance(c, dict):
+                raise ValueError(f"{where}: cases[{i}] must be a table")
+            bad = sorted(set(c) - set(allowed))
+            if bad:
+                raise ValueError(f"{where}: cases[{i}]: unknown axis {', '.join(bad)} for game {game}; "
+                                 f"allowed: {', '.join(allowed)}")
+        cases = [{k: _plain(v) for k, v in c.items()} for c in cases]
+    elif cases:
+        raise ValueError(f"{where}: [[cases]] needs combine = 'list'")
+    measures = dict(MEASURE_DEFAULTS)
+    m_in = data.get("measures", {})
+    bad = sorted(set(m_in) - set(MEASURE_DEFAULTS))
+    if bad:
+        raise ValueError(f"{where}: unknown key(s) {', '.join(bad)} in [measures]; allowed: "
+                         f"{', '.join(MEASURE_DEFAULTS)}")
+    measures.update(m_in)
+    if measures["boundary"] not in ("error", "record"):
+        raise ValueError(f"{where}: measures.boundary must be 'error' or 'record', got {measures['boundary']!r}")
+    for key in ("subdivisions", "validate"):
+        v = measures[key]
+        if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "subdivisions" else 0):
+            raise ValueError(f"{where}: measures.{key} must be an integer >= {1 if key == 'subdivisions' else 0}, "
+                             f"got {v!r}")
+    gi = measures["growth_interval_s"]
+    if gi is not None and (isinstance(gi, bool) or not isinstance(gi, (int, float)) or not gi > 0):
+        raise ValueError(f"{where}: measures.growth_interval_s must be a number of seconds > 0, got {gi!r}")
+    gt = measures["growth_tol"]
+    if isinstance(gt, bool) or not isinstance(gt, (int, float)) or not 0 < gt < 1:
+        raise ValueError(f"{where}: measures.growth_tol must be a number in (0, 1), got {gt!r}")
+    ndim = len(base["scenario"]["shape"])
+    dirs = measures["directions"]
+    if not isinstance(dirs, dict):
+        raise ValueError(f"{where}: measures.directions must be a table of name = [vector]")
+    for name, d in dirs.items():
+        if (not isinstance(d, list) or len(d) != ndim or not all(isinstance(x, (int, float)) for x in d)
+                or not any(d)):
+            raise ValueError(f"{where}: measures.directions.{name} must be a non-zero vector of {ndim} numbers, "
+                             f"got {d!r}")
+    run = dict(RUN_DEFAULTS)
+    r_in = data.get("run", {})
+    bad = sorted(set(r_in) - set(RUN_DEFAULTS))
+    if bad:
+        raise ValueError(f"{where}: unknown key(s) {', '.join(bad)} in [run]; allowed: {', '.join(RUN_DEFAULTS)}")
+    run.update(r_in)
+    for key, lo in (("threads_per_worker", 1), ("retries", 0)):
+        v = run[key]
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise ValueError(f"{where}: run.{key} must be an integer >= {lo}, got {v!r}")
+    plots = data.get("plots", [])
+    if not isinstance(plots, list):
+        raise ValueError(f"{where}: plots must be a list of [[plots]] tables")
+    for i, p in enumerate(plots):
+        bad = sorted(set(p) - _PLOT_KEYS)
+        if bad or p.get("kind") not in ("lines", "phase"):
+            raise ValueError(f"{where}: plots[{i}] needs kind = 'lines' or 'phase' and only the keys "
+                             f"{', '.join(sorted(_PLOT_KEYS))}; got {p!r}")
+    limit = data.get("limit")
+    if limit is not None:
+        bad = sorted(set(limit) - _LIMIT_KEYS)
+        if bad or limit.get("kind") != "holonomic-pursuer" or game != "two-cars":
+            raise ValueError(f"{where}: [limit] supports kind = 'holonomic-pursuer' for two-cars sweeps with the "
+                             f"keys {', '.join(sorted(_LIMIT_KEYS))}; got {limit!r}")
+    name = data.get("name", "sweep")
+    return SweepSpec(name=str(name), base=base, axes=axes, cases=tuple(cases), combine=combine,
+                     description=str(data.get("description", "")), measures=measures, run=run,
+                     plots=tuple(plots), limit=limit, source=where)
+
+
+def shipped_specs() -> dict:
+    """Name -> path of the sweep specs shipped with hjreach."""
+    return {p.stem: p for p in sorted(SPEC_FOLDER.glob("*.toml"))}
+
+
+def load_spec(path_or_name) -> SweepSpec:
+    """Read a sweep spec from a TOML file, or a shipped one by name (:func:`shipped_specs`)."""
+    text = str(path_or_name)
+    shipped = shipped_specs()
+    path = Path(text)
+    if not path.is_file():
+        if text in shipped:
+            path = shipped[text]
+        else:
+            raise ValueError(f"sweep spec {text!r} is neither a file nor a shipped sweep "
+                             f"({', '.join(shipped) or 'none'})")
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML ({exc})") from None
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot be read ({exc.strerror})") from None
+    return spec_from_dict(data, str(path), path.parent)
