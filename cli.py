@@ -18,6 +18,7 @@ Subcommands and the functions behind them:
 ``table``     :func:`wmr.equivalent.table_one`
 ``export``    :func:`hjreach.matlab.export_mat`
 ``compare``   :func:`hjreach.compare.compare_results`
+``sweep``     :func:`games.sweep.engine.run_sweep` (Dask), ``sweep-plot`` :func:`games.sweep.plots.make_plots`
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that creates its parser and sets
 ``func`` (a function of the parsed namespace returning the exit status), and append it to
@@ -892,6 +893,17 @@ def _cmd_compare(args) -> int:
 #: Functions that add one subcommand each to the subparsers.
 SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_validate, _add_pursuer,
                _add_table, _add_export, _add_compare]
+
+
+def _add_sweeps(subparsers):
+    """``sweep`` and ``sweep-plot`` (:mod:`games.sweep.command`; Dask is imported only when they run)."""
+    from games.sweep.command import add_sweep, add_sweep_plot
+
+    add_sweep(subparsers)
+    add_sweep_plot(subparsers)
+
+
+SUBCOMMANDS.append(_add_sweeps)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -141,7 +141,7 @@ def _prepare_out(out_dir, spec, resume):
 
 def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, client=None, resume: bool = False,
               threads_per_worker: int = None, progress: bool = True, plots: bool = True, log=None,
-              cluster_kwargs: dict = None) -> SweepOutcome:
+              cluster_kwargs: dict = None, task=None) -> SweepOutcome:
     """Run a sweep (a :class:`SweepSpec`, a spec file or a shipped spec's name) into ``out_dir``.
 
     Parameters
@@ -167,6 +167,9 @@ def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, clie
     log : callable(str), optional
     cluster_kwargs : dict, optional
         Extra keyword arguments of the LocalCluster.
+    task : callable, optional
+        The per-case function (default :func:`games.sweep.task.safe_run_case`, same signature);
+        tests use it to inject faults.
     """
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
@@ -194,7 +197,7 @@ def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, clie
             engine = f"the cluster at {scheduler} ({len(client.scheduler_info()['workers'])} workers)"
         else:
             n = default_workers(threads) if workers is None else workers
-            kw = dict(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+            kw = dict(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR, env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": "1"})
             kw.update(cluster_kwargs or {})
             own_cluster = distributed.LocalCluster(**kw)
@@ -212,6 +215,7 @@ def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, clie
         bar = tqdm(total=len(cases), initial=len(done), desc=f"sweep {spec.name}", unit="case", leave=True)
     from .task import safe_run_case
 
+    task = safe_run_case if task is None else task
     files = {}
     failed = 0
     limit_rows = []
@@ -219,7 +223,7 @@ def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, clie
     try:
         token = uuid.uuid4().hex[:8]
         for c in todo:
-            fut = client.submit(safe_run_case, spec.base, spec.measures, _case_dict(c), str(out.resolve()), threads,
+            fut = client.submit(task, spec.base, spec.measures, _case_dict(c), str(out.resolve()), threads,
                                 key=f"hjreach-sweep-{c.case_id}-{token}", retries=spec.run["retries"], pure=False)
             futures[fut] = c
         limit_futs = []
