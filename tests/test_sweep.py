@@ -274,3 +274,13 @@ def test_holonomic_pursuer_matches_its_closed_form():
     assert area == pytest.approx(exact_area, rel=0.03)
     # the capture disc moves with the evader: the set is shifted towards +x
     assert json.dumps(dyn.parameters())
+
+
+def test_solve_does_not_import_dask_or_pyarrow():
+    import subprocess
+    import sys
+
+    code = ("import sys, cli; cli.build_parser(); import games.sweep, games.sweep.spec; "
+            "bad = [m for m in ('distributed', 'dask', 'pyarrow') if m in sys.modules]; "
+            "assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1])

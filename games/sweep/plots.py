@@ -59,9 +59,12 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
     groups = {}
     for r in ok:
         groups.setdefault(r.get(lines) if lines else None, []).append(r)
-    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    fig, ax = plt.subplots(figsize=(9.0, 4.8))
+    keys = sorted(groups, key=lambda k: (_num(k), str(k)))
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, key in enumerate(sorted(groups, key=lambda k: (_num(k), str(k)))):
+    if len(keys) > len(colors):
+        colors = [plt.get_cmap("viridis")(t) for t in np.linspace(0.0, 0.9, len(keys))]
+    for i, key in enumerate(keys):
         rs = sorted(groups[key], key=lambda r: _num(r.get(x)))
         xs = np.array([_num(r.get(x)) for r in rs])
         ys = np.array([_num(r.get(y)) for r in rs])
@@ -86,7 +89,7 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
     if logy:
         ax.set_yscale("log")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
@@ -107,7 +110,7 @@ def plot_phase(rows, path, *, x, y, flag, curve=None, title=None):
     xs = np.array([_num(r.get(x)) for r in ok])
     ys = np.array([_num(r.get(y)) for r in ok])
     fl = np.array([r.get(flag) in (True, "True", 1) for r in ok])
-    fig, ax = plt.subplots(figsize=(6.4, 5.0))
+    fig, ax = plt.subplots(figsize=(8.6, 5.0))
     ax.scatter(xs[fl], ys[fl], marker="s", s=60, c="tab:red", label=f"{flag}: yes")
     ax.scatter(xs[~fl], ys[~fl], marker="s", s=60, c="tab:blue", label=f"{flag}: no (bounded)")
     if curve:
@@ -122,7 +125,7 @@ def plot_phase(rows, path, *, x, y, flag, curve=None, title=None):
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
@@ -168,3 +171,38 @@ def make_plots(out_dir) -> list:
             paths.append(plot_phase(rows, out / f"{name}.png", x=p["x"], y=p["y"], flag=p["flag"],
                                     curve=p.get("curve"), title=title))
     return paths
+
+
+def curve_disagreements(rows, *, x, y, flag, curve="6.2") -> dict:
+    """Where a phase map's computed ``flag`` disagrees with the analytic ``curve``.
+
+    The phase-map cell is the spacing of the distinct ``x`` and ``y`` values (the median
+    step).  Each disagreeing case is reported with its distance to the curve in cells
+    (Chebyshev: the largest of the two axis distances, minimised over the curve), so that
+    "within one grid cell of the curve" is ``cells <= 1``.
+
+    Returns
+    -------
+    dict
+        ``cases`` (finished cases compared), ``disagree`` (list of ``case_id``, ``x``, ``y``,
+        ``flag``, ``predicted``, ``cells``), ``cell`` (the two spacings) and
+        ``beyond_one_cell`` (how many disagree farther than one cell).
+    """
+    _, fn = CURVES[curve]
+    ok = [r for r in rows if r.get("status") == "ok" and r.get(flag) is not None]
+    xs = np.array([_num(r.get(x)) for r in ok])
+    ys = np.array([_num(r.get(y)) for r in ok])
+    hx = float(np.median(np.diff(np.unique(xs)))) if len(np.unique(xs)) > 1 else 1.0
+    hy = float(np.median(np.diff(np.unique(ys)))) if len(np.unique(ys)) > 1 else 1.0
+    gx = np.linspace(xs.min() - 2 * hx, xs.max() + 2 * hx, 4001)
+    gy = fn(np.clip(gx, 0.0, 1.0))
+    out = []
+    for r, xv, yv in zip(ok, xs, ys):
+        computed = r.get(flag) in (True, "True", 1)
+        predicted = bool(yv > fn(xv))
+        if computed != predicted:
+            cells = float(np.min(np.maximum(np.abs(gx - xv) / hx, np.abs(gy - yv) / hy)))
+            out.append({"case_id": r["case_id"], x: float(xv), y: float(yv), flag: computed,
+                        "predicted": predicted, "cells": cells})
+    return {"cases": len(ok), "disagree": out, "cell": (hx, hy),
+            "beyond_one_cell": sum(d["cells"] > 1.0 for d in out)}
