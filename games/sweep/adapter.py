@@ -56,8 +56,13 @@ def game_of(base: dict) -> str:
 
 
 def parameter_names(game: str) -> tuple:
-    """A game's parameter names (today: the class attribute ``parameter_names``)."""
-    return tuple(GAMES[game].parameter_names)
+    """A game's parameter names: its ``PARAMETERS`` metadata (the Game registry), or the older
+    class attribute ``parameter_names``."""
+    cls = GAMES[game]
+    meta = getattr(cls, "PARAMETERS", None)
+    if meta:
+        return tuple(p.name for p in meta)
+    return tuple(cls.parameter_names)
 
 
 def axis_names(game: str) -> tuple:
