@@ -284,3 +284,25 @@ def test_solve_does_not_import_dask_or_pyarrow():
             "bad = [m for m in ('distributed', 'dask', 'pyarrow') if m in sys.modules]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1])
+
+
+def test_curve_disagreements_measure_distance_in_cells():
+    from games.sweep.plots import curve_disagreements
+
+    def row(i, g, q, flag):
+        return {"case_id": f"c{i}", "status": "ok", "g": g, "l_over_R": q, "whole_plane": flag}
+
+    gs, qs = np.linspace(0.2, 0.9, 8), np.linspace(0.0, 0.7, 8)  # cells 0.1 x 0.1
+    rows = [row(i, g, q, bool(q > whole_plane_threshold(g))) for i, (g, q) in
+            enumerate((g, q) for g in gs for q in qs)]
+    assert curve_disagreements(rows, x="g", y="l_over_R", flag="whole_plane")["disagree"] == []
+    # flip one case just above the curve and one far above it
+    near = min(rows, key=lambda r: abs(r["l_over_R"] - whole_plane_threshold(r["g"]) - 0.03))
+    far = next(r for r in rows if r["g"] == gs[0] and r["l_over_R"] == qs[-1])
+    near["whole_plane"] = not near["whole_plane"]
+    far["whole_plane"] = False
+    d = curve_disagreements(rows, x="g", y="l_over_R", flag="whole_plane")
+    assert {x["case_id"] for x in d["disagree"]} == {near["case_id"], far["case_id"]}
+    cells = {x["case_id"]: x["cells"] for x in d["disagree"]}
+    assert cells[near["case_id"]] <= 1.0 < cells[far["case_id"]]
+    assert d["beyond_one_cell"] == 1 and d["cell"] == pytest.approx((0.1, 0.1))

@@ -17,6 +17,9 @@ the games' API (a registry with parameter metadata) is absorbed here and nowhere
   :class:`games.presets.Scenario`, the pursuer model and the CFL number.  It runs on the
   worker, so a case with impossible values fails there, as that case's error.
 
+A game may supply its own slipping pursuer (a class method ``slipping_robot_overrides``, see
+:func:`_slipping_pursuer`): that is how the friction atlas takes a slip-aware game.
+
 Order in :func:`build_case`: game parameters and scenario fields first, then the slipping
 pursuer (it sets ``v1`` and the pursuer's turn bound: ``R`` for the Homicidal Chauffeur,
 ``w1_max`` for two cars, by (6.6) of the dissertation), then the derived parameters (``g``
@@ -188,6 +191,24 @@ def _shape(value, where):
     raise ValueError(f"{where} must be an integer or a list of integers, got {value!r}")
 
 
+def _slipping_pursuer(scenario, speed_mps, friction, method):
+    """The scenario with the slipping robot as pursuer, and the pursuer model.
+
+    A game whose class has a ``slipping_robot_overrides(speed_mps, friction, method)`` class
+    method (returning ``(parameter overrides, model dict)``, e.g. a slip-aware game whose
+    parameters come from identifying the robot at that speed and friction) provides its own;
+    every other game gets the equivalent kinematic car of (6.6)
+    (:func:`games.pipeline.with_slipping_pursuer`).
+    """
+    hook = getattr(GAMES[scenario.game], "slipping_robot_overrides", None)
+    if hook is not None:
+        overrides, model = hook(speed_mps, friction, method)
+        return scenario.replace(**overrides), dict(model)
+    from ..pipeline import with_slipping_pursuer
+
+    return with_slipping_pursuer(scenario, speed_mps, friction, method)
+
+
 def build_case(base: dict, values: dict):
     """``(scenario, pursuer_model or None, cfl or None)`` for one case.
 
@@ -239,10 +260,8 @@ def build_case(base: dict, values: dict):
         clash = sorted({"v1", "R", "R1", "w1_max"} & set(values))
         if clash:
             raise ValueError(f"give either the slipping pursuer (speed_mps, friction) or {', '.join(clash)}, not both")
-        from ..pipeline import with_slipping_pursuer
-
-        scenario, model = with_slipping_pursuer(scenario, pursuer["speed_mps"], pursuer["friction"],
-                                                pursuer.get("method", "formula"))
+        scenario, model = _slipping_pursuer(scenario, pursuer["speed_mps"], pursuer["friction"],
+                                            pursuer.get("method", "formula"))
     derived = {}
     if "g" in values:
         g = _number(values["g"], "g")
