@@ -249,7 +249,7 @@ def test_holonomic_pursuer_matches_its_closed_form():
     time T iff |q - v2 t e_x| <= l + v1 t for some t <= T."""
     import hjreach
 
-    from games.presets import subcell_volume
+    from hjreach.measures import subcell_volume
     from games.sweep.limits import HolonomicPursuer
 
     v1, v2, l, T = 1.0, 0.6, 0.3, 1.0

@@ -4,7 +4,7 @@ Everything the sweep needs to know about a game goes through this module, so tha
 the games' API (a registry with parameter metadata) is absorbed here and nowhere else:
 
 * :func:`resolve_base` reads a sweep's ``[base]`` table (the scenario-file format of
-  :mod:`games.pipeline`, or ``scenario = "file.toml"``) into a JSON-ready *base* dict: the
+  :mod:`games.scenario_file`, or ``scenario = "file.toml"``) into a JSON-ready *base* dict: the
   scenario's fields, the slipping pursuer (speed and friction, when there is one) and the CFL
   number.
 * :func:`axis_names` lists what a sweep may vary for a game: the game's parameters under their
@@ -14,7 +14,7 @@ the games' API (a registry with parameter metadata) is absorbed here and nowhere
   ``half_width``), the horizon and the solver (``mode``, ``scheme``, ``time_integrator``,
   ``cfl``).
 * :func:`build_case` turns a base dict plus one case's axis values into a
-  :class:`games.presets.Scenario`, the pursuer model and the CFL number.  It runs on the
+  :class:`games.scenario.Scenario`, the pursuer model and the CFL number.  It runs on the
   worker, so a case with impossible values fails there, as that case's error.
 
 A game may supply its own slipping pursuer (a class method ``slipping_robot_overrides``, see
@@ -27,10 +27,13 @@ scales the evader's speed off the final ``v1``; ``l_over_R`` sets ``R = l / (l/R
 """
 from __future__ import annotations
 
+from hjreach.errors import InputError
+
 import math
 from pathlib import Path
 
-from ..presets import GAMES, Scenario, get_preset
+from ..base import GAMES
+from ..scenario import Scenario, get_preset
 
 __all__ = ["resolve_base", "axis_names", "build_case", "game_of", "SCENARIO_AXES", "PURSUER_AXES",
            "DERIVED_AXES"]
@@ -75,7 +78,7 @@ def axis_names(game: str) -> tuple:
 
 def _number(value, where):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{where} must be a number, got {value!r}")
+        raise InputError(f"{where} must be a number, got {value!r}")
     return float(value)
 
 
@@ -89,17 +92,17 @@ def _angle(value, where):
                 return (float(coef) if coef not in ("", "+", "-") else float(coef + "1")) * math.pi
             except ValueError:
                 pass
-        raise ValueError(f"{where} must be a number or a string like '2pi', got {value!r}")
+        raise InputError(f"{where} must be a number or a string like '2pi', got {value!r}")
     return _number(value, where)
 
 
 def _table(data, key, allowed, where):
     value = data.get(key, {})
     if not isinstance(value, dict):
-        raise ValueError(f"{where}: [{key}] must be a table, got {value!r}")
+        raise InputError(f"{where}: [{key}] must be a table, got {value!r}")
     unknown = sorted(set(value) - allowed)
     if unknown:
-        raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)} in [{key}]; "
+        raise InputError(f"{where}: unknown key(s) {', '.join(unknown)} in [{key}]; "
                          f"allowed: {', '.join(sorted(allowed))}")
     return value
 
@@ -113,16 +116,16 @@ def resolve_base(data: dict, where: str = "[base]", folder: Path = None) -> dict
     Raises ValueError naming the entry at fault.
     """
     if not isinstance(data, dict):
-        raise ValueError(f"{where} must be a table, got {data!r}")
+        raise InputError(f"{where} must be a table, got {data!r}")
     unknown = sorted(set(data) - _BASE_KEYS)
     if unknown:
-        raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(_BASE_KEYS))}")
+        raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(_BASE_KEYS))}")
     if "scenario" in data:
         others = sorted(set(data) - {"scenario"})
         if others:
-            raise ValueError(f"{where}: scenario = ... names a whole scenario file; give no other keys "
+            raise InputError(f"{where}: scenario = ... names a whole scenario file; give no other keys "
                              f"(got {', '.join(others)})")
-        from ..pipeline import load_scenario_file
+        from ..scenario_file import load_scenario_file
 
         path = Path(data["scenario"])
         if not path.is_absolute() and folder is not None:
@@ -134,16 +137,16 @@ def resolve_base(data: dict, where: str = "[base]", folder: Path = None) -> dict
                        "method": sf.pursuer_model.get("method", "formula")}
         return {"scenario": sf.scenario.to_dict(), "pursuer": pursuer, "cfl": sf.cfl}
     if ("preset" in data) == ("game" in data):
-        raise ValueError(f"{where}: name exactly one of preset = ... or game = ... (or scenario = \"file.toml\")")
+        raise InputError(f"{where}: name exactly one of preset = ... or game = ... (or scenario = \"file.toml\")")
     name = data.get("preset", data.get("game"))
     if not isinstance(name, str):
-        raise ValueError(f"{where}: preset/game must be a string, got {name!r}")
+        raise InputError(f"{where}: preset/game must be a string, got {name!r}")
     if "game" in data and name not in GAMES:
-        raise ValueError(f"{where}: game must be one of {', '.join(GAMES)}, got {name!r}")
+        raise InputError(f"{where}: game must be one of {', '.join(GAMES)}, got {name!r}")
     try:
         scenario = get_preset(name)
     except ValueError as exc:
-        raise ValueError(f"{where}: {exc}") from None
+        raise InputError(f"{where}: {exc}") from None
     params = _table(data, "parameters", set(parameter_names(scenario.game)), where)
     grid = _table(data, "grid", _GRID_KEYS, where)
     solver = _table(data, "solver", _SOLVER_KEYS, where)
@@ -152,7 +155,7 @@ def resolve_base(data: dict, where: str = "[base]", folder: Path = None) -> dict
     for key in ("lo", "hi"):
         if key in grid:
             if not isinstance(grid[key], list):
-                raise ValueError(f"{where}: grid.{key} must be a list, got {grid[key]!r}")
+                raise InputError(f"{where}: grid.{key} must be a list, got {grid[key]!r}")
             overrides[key] = tuple(_angle(v, f"{where}: grid.{key}") for v in grid[key])
     if "shape" in grid:
         overrides["shape"] = _shape(grid["shape"], f"{where}: grid.shape")
@@ -167,12 +170,12 @@ def resolve_base(data: dict, where: str = "[base]", folder: Path = None) -> dict
     try:
         scenario = scenario.replace(**overrides) if overrides else scenario
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: {exc}") from None
+        raise InputError(f"{where}: {exc}") from None
     pmodel = None
     if pursuer:
         missing = sorted({"speed_mps", "friction"} - set(pursuer))
         if missing:
-            raise ValueError(f"{where}: [pursuer] needs {', '.join(missing)}")
+            raise InputError(f"{where}: [pursuer] needs {', '.join(missing)}")
         pmodel = {"speed_mps": _number(pursuer["speed_mps"], f"{where}: pursuer.speed_mps"),
                   "friction": _number(pursuer["friction"], f"{where}: pursuer.friction"),
                   "method": str(pursuer.get("method", "formula"))}
@@ -188,7 +191,7 @@ def _shape(value, where):
     if isinstance(value, (list, tuple)) and value and all(isinstance(n, int) and not isinstance(n, bool)
                                                          for n in value):
         return tuple(value)
-    raise ValueError(f"{where} must be an integer or a list of integers, got {value!r}")
+    raise InputError(f"{where} must be an integer or a list of integers, got {value!r}")
 
 
 def _slipping_pursuer(scenario, speed_mps, friction, method):
@@ -198,13 +201,13 @@ def _slipping_pursuer(scenario, speed_mps, friction, method):
     method (returning ``(parameter overrides, model dict)``, e.g. a slip-aware game whose
     parameters come from identifying the robot at that speed and friction) provides its own;
     every other game gets the equivalent kinematic car of (6.6)
-    (:func:`games.pipeline.with_slipping_pursuer`).
+    (:func:`games.pursuers.with_slipping_pursuer`).
     """
     hook = getattr(GAMES[scenario.game], "slipping_robot_overrides", None)
     if hook is not None:
         overrides, model = hook(speed_mps, friction, method)
         return scenario.replace(**overrides), dict(model)
-    from ..pipeline import with_slipping_pursuer
+    from ..pursuers import with_slipping_pursuer
 
     return with_slipping_pursuer(scenario, speed_mps, friction, method)
 
@@ -220,7 +223,7 @@ def build_case(base: dict, values: dict):
     allowed = set(axis_names(game))
     unknown = sorted(set(values) - allowed)
     if unknown:
-        raise ValueError(f"unknown axis {', '.join(unknown)} for game {game}; allowed: {', '.join(sorted(allowed))}")
+        raise InputError(f"unknown axis {', '.join(unknown)} for game {game}; allowed: {', '.join(sorted(allowed))}")
     scenario = Scenario(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in sc_dict.items()})
     names = set(parameter_names(game))
     overrides = {k: v for k, v in values.items() if k in names}
@@ -232,12 +235,12 @@ def build_case(base: dict, values: dict):
             elif isinstance(v, (list, tuple)):
                 v = tuple(_angle(x, key) if key != "periodic" else x for x in v)
             else:
-                raise ValueError(f"{key} must be a list with one entry per state, got {v!r}")
+                raise InputError(f"{key} must be a list with one entry per state, got {v!r}")
             overrides[key] = v
     if "half_width" in values:
         hw = _number(values["half_width"], "half_width")
         if not (math.isfinite(hw) and hw > 0):
-            raise ValueError(f"half_width must be a number > 0 (m), got {values['half_width']!r}")
+            raise InputError(f"half_width must be a number > 0 (m), got {values['half_width']!r}")
         lo, hi = list(overrides.get("lo", scenario.lo)), list(overrides.get("hi", scenario.hi))
         for k in range(min(2, len(lo))):
             lo[k], hi[k] = -hw, hw
@@ -255,27 +258,27 @@ def build_case(base: dict, values: dict):
     if pursuer:
         missing = sorted({"speed_mps", "friction"} - set(pursuer))
         if missing:
-            raise ValueError(f"the slipping pursuer needs {', '.join(missing)} (give them in [base.pursuer] "
+            raise InputError(f"the slipping pursuer needs {', '.join(missing)} (give them in [base.pursuer] "
                              "or as axes)")
         clash = sorted({"v1", "R", "R1", "w1_max"} & set(values))
         if clash:
-            raise ValueError(f"give either the slipping pursuer (speed_mps, friction) or {', '.join(clash)}, not both")
+            raise InputError(f"give either the slipping pursuer (speed_mps, friction) or {', '.join(clash)}, not both")
         scenario, model = _slipping_pursuer(scenario, pursuer["speed_mps"], pursuer["friction"],
                                             pursuer.get("method", "formula"))
     derived = {}
     if "g" in values:
         g = _number(values["g"], "g")
         if not (0.0 < g < 1.0):
-            raise ValueError(f"g (the speed ratio v2/v1) must be in (0, 1), got {values['g']!r}")
+            raise InputError(f"g (the speed ratio v2/v1) must be in (0, 1), got {values['g']!r}")
         if "v2" in values:
-            raise ValueError("give either g or v2, not both")
+            raise InputError("give either g or v2, not both")
         derived["v2"] = g * float(scenario.parameters["v1"])
     if "l_over_R" in values:
         q = _number(values["l_over_R"], "l_over_R")
         if not (math.isfinite(q) and q > 0):
-            raise ValueError(f"l_over_R must be a finite number > 0, got {values['l_over_R']!r}")
+            raise InputError(f"l_over_R must be a finite number > 0, got {values['l_over_R']!r}")
         if "R" in values or (model is not None):
-            raise ValueError("give either l_over_R or the pursuer's R (or its friction), not both")
+            raise InputError("give either l_over_R or the pursuer's R (or its friction), not both")
         derived["R"] = float(scenario.parameters["l"]) / q
     if derived:
         scenario = scenario.replace(**derived)

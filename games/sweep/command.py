@@ -8,6 +8,8 @@ instead, ``--resume`` finishes a sweep in DIR, skipping its finished cases.
 """
 from __future__ import annotations
 
+from hjreach.errors import InputError
+
 import json
 import sys
 
@@ -18,9 +20,9 @@ def _count(text):
     try:
         n = int(text)
     except ValueError:
-        raise ValueError(f"expected an integer >= 1, got {text!r}") from None
+        raise InputError(f"expected an integer >= 1, got {text!r}") from None
     if n < 1:
-        raise ValueError(f"expected an integer >= 1, got {text!r}")
+        raise InputError(f"expected an integer >= 1, got {text!r}")
     return n
 
 

@@ -33,6 +33,8 @@ holds ``row.json`` (written after ``result.npz``) with the same hash and status 
 """
 from __future__ import annotations
 
+from hjreach.errors import InputError
+
 import json
 import logging
 import os
@@ -88,7 +90,7 @@ def _import_dask():
     try:
         import distributed
     except ImportError:
-        raise ValueError("sweeps run on Dask: install it with  pip install 'hjreach[sweep]'  "
+        raise InputError("sweeps run on Dask: install it with  pip install 'hjreach[sweep]'  "
                          "(dask[distributed] and pyarrow)") from None
     return distributed
 
@@ -128,10 +130,10 @@ def _prepare_out(out_dir, spec, resume):
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {str(out)!r} is a file, not a folder")
+        raise InputError(f"--out {str(out)!r} is a file, not a folder")
     marker = out / SPEC_FILE
     if marker.exists() and not resume:
-        raise ValueError(f"--out {str(out)!r} already holds a sweep; pass --resume to finish it or choose "
+        raise InputError(f"--out {str(out)!r} already holds a sweep; pass --resume to finish it or choose "
                          "another folder")
     (out / "cases").mkdir(parents=True, exist_ok=True)
     blob = json.dumps(spec.to_dict(), indent=1, default=str).encode()
@@ -174,12 +176,12 @@ def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, clie
     if not isinstance(spec, SweepSpec):
         spec = load_spec(spec)
     if sum(x is not None for x in (workers, scheduler, client)) > 1:
-        raise ValueError("give at most one of workers (a LocalCluster), scheduler (an address) or client")
+        raise InputError("give at most one of workers (a LocalCluster), scheduler (an address) or client")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
     threads = spec.run["threads_per_worker"] if threads_per_worker is None else threads_per_worker
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
-        raise ValueError(f"threads_per_worker must be an integer >= 1, got {threads!r}")
+        raise InputError(f"threads_per_worker must be an integer >= 1, got {threads!r}")
     say = log or (lambda line: None)
     cases = spec.expand()
     out = _prepare_out(out_dir, spec, resume)

@@ -89,7 +89,7 @@ def run_limit(base: dict, cfg: dict, speed: float, threads: int = 1) -> dict:
     and horizon; returns a row (``speed_mps``, ``area``, ``volume = 2 pi area``, ...)."""
     import hjreach
 
-    from ..presets import subcell_volume
+    from hjreach.measures import subcell_volume
     from .task import set_threads
 
     set_threads(threads)

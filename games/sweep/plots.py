@@ -13,6 +13,8 @@
 """
 from __future__ import annotations
 
+from hjreach.errors import InputError
+
 import json
 import math
 from pathlib import Path
@@ -55,7 +57,7 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
     plt = _figure()
     ok = [r for r in rows if r.get("status") == "ok" and math.isfinite(_num(r.get(y)))]
     if not ok:
-        raise ValueError(f"no finished case has a value of {y!r} to plot")
+        raise InputError(f"no finished case has a value of {y!r} to plot")
     groups = {}
     for r in ok:
         groups.setdefault(r.get(lines) if lines else None, []).append(r)
@@ -78,8 +80,9 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
         for lim in limits or []:
             if lines and _num(lim.get(lines)) == _num(key) and math.isfinite(_num(lim.get(y))):
                 touched = bool(lim.get("boundary_touch"))
+                note = " (clipped by the domain)" if touched else ""
                 ax.axhline(_num(lim.get(y)), color=c, ls="--", lw=1.2,
-                           label=f"kinematic limit, {lines} = {key:g}" + (" (clipped by the domain)" if touched else ""))
+                           label=f"kinematic limit, {lines} = {key:g}{note}")
     if any(bool(r.get("boundary_touch")) for r in ok):
         ax.plot([], [], "o", mfc="white", color="gray", label="set touches the domain edge")
     ax.set_xlabel(x)
@@ -106,7 +109,7 @@ def plot_phase(rows, path, *, x, y, flag, curve=None, title=None):
     plt = _figure()
     ok = [r for r in rows if r.get("status") == "ok" and r.get(flag) is not None]
     if not ok:
-        raise ValueError(f"no finished case has a value of {flag!r} to plot")
+        raise InputError(f"no finished case has a value of {flag!r} to plot")
     xs = np.array([_num(r.get(x)) for r in ok])
     ys = np.array([_num(r.get(y)) for r in ok])
     fl = np.array([r.get(flag) in (True, "True", 1) for r in ok])
@@ -154,13 +157,13 @@ def make_plots(out_dir) -> list:
     out = Path(out_dir)
     spec_path = out / "sweep.json"
     if not spec_path.is_file():
-        raise ValueError(f"{str(out)!r} holds no sweep (sweep.json)")
+        raise InputError(f"{str(out)!r} holds no sweep (sweep.json)")
     spec = json.loads(spec_path.read_text())
     rows = read_summary(out)
     limits = read_limits(out)
     plots = spec.get("plots") or _default_plots(spec, rows)
     paths = []
-    for i, p in enumerate(plots):
+    for p in plots:
         name = p.get("file") or (f"{p['kind']}-{p.get('y') or p.get('flag')}-vs-{p['x']}")
         title = p.get("title") or f"{spec.get('name', 'sweep')}: {spec.get('description', '')}"[:90]
         if p["kind"] == "lines":

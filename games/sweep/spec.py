@@ -52,6 +52,8 @@ its axis values, the measures): ``--resume`` skips a case whose hash has a finis
 """
 from __future__ import annotations
 
+from hjreach.errors import InputError
+
 import hashlib
 import itertools
 import json
@@ -156,13 +158,13 @@ def case_hash(spec: SweepSpec, values: dict) -> str:
 def _axis_values(name, spec, where):
     if isinstance(spec, list):
         if not spec:
-            raise ValueError(f"{where}: axis {name} has no values")
+            raise InputError(f"{where}: axis {name} has no values")
         return [_plain(v) for v in spec]
     if isinstance(spec, dict):
         kinds = sorted(set(spec) & {"linspace", "logspace", "values"})
         extra = sorted(set(spec) - {"linspace", "logspace", "values"})
         if len(kinds) != 1 or extra:
-            raise ValueError(f"{where}: axis {name} must be a list or one of {{linspace = [a, b, n]}}, "
+            raise InputError(f"{where}: axis {name} must be a list or one of {{linspace = [a, b, n]}}, "
                              f"{{logspace = [a, b, n]}}, {{values = [...]}}; got {spec!r}")
         kind = kinds[0]
         arg = spec[kind]
@@ -171,12 +173,12 @@ def _axis_values(name, spec, where):
         if (not isinstance(arg, list) or len(arg) != 3 or not all(isinstance(a, (int, float)) and
                                                                  not isinstance(a, bool) for a in arg)
                 or not isinstance(arg[2], int) or arg[2] < 1):
-            raise ValueError(f"{where}: axis {name}: {kind} needs [first, last, count] with count an "
+            raise InputError(f"{where}: axis {name}: {kind} needs [first, last, count] with count an "
                              f"integer >= 1, got {arg!r}")
         a, b, n = float(arg[0]), float(arg[1]), int(arg[2])
         if kind == "logspace":
             if not (a > 0 and b > 0):
-                raise ValueError(f"{where}: axis {name}: logspace end values must be > 0, got {a!r}, {b!r}")
+                raise InputError(f"{where}: axis {name}: logspace end values must be > 0, got {a!r}, {b!r}")
             vals = np.geomspace(a, b, n)
         else:
             vals = np.linspace(a, b, n)
@@ -195,94 +197,94 @@ def _plain(v):
 def spec_from_dict(data: dict, where: str = "sweep", folder: Path = None) -> SweepSpec:
     """Build a :class:`SweepSpec` from a parsed TOML table (ValueError naming the entry at fault)."""
     if not isinstance(data, dict):
-        raise ValueError(f"{where}: a sweep must be a table")
+        raise InputError(f"{where}: a sweep must be a table")
     unknown = sorted(set(data) - _TOP_KEYS)
     if unknown:
-        raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(_TOP_KEYS))}")
+        raise InputError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(_TOP_KEYS))}")
     if "base" not in data:
-        raise ValueError(f"{where}: a sweep needs a [base] table (the scenario every case starts from)")
+        raise InputError(f"{where}: a sweep needs a [base] table (the scenario every case starts from)")
     base = adapter.resolve_base(data["base"], f"{where}: [base]", folder)
     game = adapter.game_of(base)
     allowed = adapter.axis_names(game)
     combine = data.get("combine", "product" if "cases" not in data else "list")
     if combine not in ("product", "list"):
-        raise ValueError(f"{where}: combine must be 'product' or 'list', got {combine!r}")
+        raise InputError(f"{where}: combine must be 'product' or 'list', got {combine!r}")
     axes_in = data.get("axes", {})
     if not isinstance(axes_in, dict):
-        raise ValueError(f"{where}: [axes] must be a table")
+        raise InputError(f"{where}: [axes] must be a table")
     axes = {}
     for name, vals in axes_in.items():
         if name not in allowed:
-            raise ValueError(f"{where}: unknown axis {name!r} for game {game}; allowed: {', '.join(allowed)}")
+            raise InputError(f"{where}: unknown axis {name!r} for game {game}; allowed: {', '.join(allowed)}")
         axes[name] = _axis_values(name, vals, where)
     cases = data.get("cases", [])
     if combine == "list":
         if axes:
-            raise ValueError(f"{where}: combine = 'list' takes its cases from [[cases]]; remove [axes]")
+            raise InputError(f"{where}: combine = 'list' takes its cases from [[cases]]; remove [axes]")
         if not isinstance(cases, list) or not cases:
-            raise ValueError(f"{where}: combine = 'list' needs at least one [[cases]] table")
+            raise InputError(f"{where}: combine = 'list' needs at least one [[cases]] table")
         for i, c in enumerate(cases):
             if not isinstance(c, dict):
-                raise ValueError(f"{where}: cases[{i}] must be a table")
+                raise InputError(f"{where}: cases[{i}] must be a table")
             bad = sorted(set(c) - set(allowed))
             if bad:
-                raise ValueError(f"{where}: cases[{i}]: unknown axis {', '.join(bad)} for game {game}; "
+                raise InputError(f"{where}: cases[{i}]: unknown axis {', '.join(bad)} for game {game}; "
                                  f"allowed: {', '.join(allowed)}")
         cases = [{k: _plain(v) for k, v in c.items()} for c in cases]
     elif cases:
-        raise ValueError(f"{where}: [[cases]] needs combine = 'list'")
+        raise InputError(f"{where}: [[cases]] needs combine = 'list'")
     measures = dict(MEASURE_DEFAULTS)
     m_in = data.get("measures", {})
     bad = sorted(set(m_in) - set(MEASURE_DEFAULTS))
     if bad:
-        raise ValueError(f"{where}: unknown key(s) {', '.join(bad)} in [measures]; allowed: "
+        raise InputError(f"{where}: unknown key(s) {', '.join(bad)} in [measures]; allowed: "
                          f"{', '.join(MEASURE_DEFAULTS)}")
     measures.update(m_in)
     if measures["boundary"] not in ("error", "record"):
-        raise ValueError(f"{where}: measures.boundary must be 'error' or 'record', got {measures['boundary']!r}")
+        raise InputError(f"{where}: measures.boundary must be 'error' or 'record', got {measures['boundary']!r}")
     for key in ("subdivisions", "validate"):
         v = measures[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "subdivisions" else 0):
-            raise ValueError(f"{where}: measures.{key} must be an integer >= {1 if key == 'subdivisions' else 0}, "
+            raise InputError(f"{where}: measures.{key} must be an integer >= {1 if key == 'subdivisions' else 0}, "
                              f"got {v!r}")
     gi = measures["growth_interval_s"]
     if gi is not None and (isinstance(gi, bool) or not isinstance(gi, (int, float)) or not gi > 0):
-        raise ValueError(f"{where}: measures.growth_interval_s must be a number of seconds > 0, got {gi!r}")
+        raise InputError(f"{where}: measures.growth_interval_s must be a number of seconds > 0, got {gi!r}")
     gt = measures["growth_tol"]
     if isinstance(gt, bool) or not isinstance(gt, (int, float)) or not 0 < gt < 1:
-        raise ValueError(f"{where}: measures.growth_tol must be a number in (0, 1), got {gt!r}")
+        raise InputError(f"{where}: measures.growth_tol must be a number in (0, 1), got {gt!r}")
     ndim = len(base["scenario"]["shape"])
     dirs = measures["directions"]
     if not isinstance(dirs, dict):
-        raise ValueError(f"{where}: measures.directions must be a table of name = [vector]")
+        raise InputError(f"{where}: measures.directions must be a table of name = [vector]")
     for name, d in dirs.items():
         if (not isinstance(d, list) or len(d) != ndim or not all(isinstance(x, (int, float)) for x in d)
                 or not any(d)):
-            raise ValueError(f"{where}: measures.directions.{name} must be a non-zero vector of {ndim} numbers, "
+            raise InputError(f"{where}: measures.directions.{name} must be a non-zero vector of {ndim} numbers, "
                              f"got {d!r}")
     run = dict(RUN_DEFAULTS)
     r_in = data.get("run", {})
     bad = sorted(set(r_in) - set(RUN_DEFAULTS))
     if bad:
-        raise ValueError(f"{where}: unknown key(s) {', '.join(bad)} in [run]; allowed: {', '.join(RUN_DEFAULTS)}")
+        raise InputError(f"{where}: unknown key(s) {', '.join(bad)} in [run]; allowed: {', '.join(RUN_DEFAULTS)}")
     run.update(r_in)
     for key, lo in (("threads_per_worker", 1), ("retries", 0)):
         v = run[key]
         if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise ValueError(f"{where}: run.{key} must be an integer >= {lo}, got {v!r}")
+            raise InputError(f"{where}: run.{key} must be an integer >= {lo}, got {v!r}")
     plots = data.get("plots", [])
     if not isinstance(plots, list):
-        raise ValueError(f"{where}: plots must be a list of [[plots]] tables")
+        raise InputError(f"{where}: plots must be a list of [[plots]] tables")
     for i, p in enumerate(plots):
         bad = sorted(set(p) - _PLOT_KEYS)
         if bad or p.get("kind") not in ("lines", "phase"):
-            raise ValueError(f"{where}: plots[{i}] needs kind = 'lines' or 'phase' and only the keys "
+            raise InputError(f"{where}: plots[{i}] needs kind = 'lines' or 'phase' and only the keys "
                              f"{', '.join(sorted(_PLOT_KEYS))}; got {p!r}")
     limit = data.get("limit")
     if limit is not None:
         bad = sorted(set(limit) - _LIMIT_KEYS)
         if bad or limit.get("kind") != "holonomic-pursuer" or game != "two-cars":
-            raise ValueError(f"{where}: [limit] supports kind = 'holonomic-pursuer' for two-cars sweeps with the "
+            raise InputError(f"{where}: [limit] supports kind = 'holonomic-pursuer' for two-cars sweeps with the "
                              f"keys {', '.join(sorted(_LIMIT_KEYS))}; got {limit!r}")
     name = data.get("name", "sweep")
     return SweepSpec(name=str(name), base=base, axes=axes, cases=tuple(cases), combine=combine,
@@ -304,13 +306,13 @@ def load_spec(path_or_name) -> SweepSpec:
         if text in shipped:
             path = shipped[text]
         else:
-            raise ValueError(f"sweep spec {text!r} is neither a file nor a shipped sweep "
+            raise InputError(f"sweep spec {text!r} is neither a file nor a shipped sweep "
                              f"({', '.join(shipped) or 'none'})")
     try:
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML ({exc})") from None
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
     except OSError as exc:
-        raise ValueError(f"{path}: cannot be read ({exc.strerror})") from None
+        raise InputError(f"{path}: cannot be read ({exc.strerror})") from None
     return spec_from_dict(data, str(path), path.parent)

@@ -8,6 +8,8 @@ status first, then the axes, the game parameters, the measures, and the timings.
 """
 from __future__ import annotations
 
+from hjreach.errors import InputError
+
 import csv
 import io
 import json
@@ -121,6 +123,6 @@ def read_summary(out_dir) -> list:
         return pq.read_table(pq_path).to_pylist()
     path = out / SUMMARY_CSV
     if not path.is_file():
-        raise ValueError(f"{str(out)!r} holds no sweep summary ({SUMMARY_CSV})")
+        raise InputError(f"{str(out)!r} holds no sweep summary ({SUMMARY_CSV})")
     with open(path, newline="") as fh:
         return [{k: _parse(v) for k, v in r.items()} for r in csv.DictReader(fh)]

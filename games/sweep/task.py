@@ -6,13 +6,13 @@ installed.  It
 
 1. builds the case's scenario (:func:`games.sweep.adapter.build_case`); impossible values fail
    here, naming the parameter;
-2. solves it with hitting times (:func:`games.presets.solve_scenario`), with ``threads`` numba
+2. solves it with hitting times (:func:`games.scenario.solve_scenario`), with ``threads`` numba
    threads;
 3. checks the domain boundary: a touching set fails the case (``status = "boundary"``) unless
    the sweep's ``measures.boundary`` is ``"record"``;
-4. measures the set: sub-cell volume (:func:`games.presets.subcell_volume`) and node count,
+4. measures the set: sub-cell volume (:func:`hjreach.measures.subcell_volume`) and node count,
    the growth over the last interval and the converged time (both from the hitting times),
-   the reach along named directions (:func:`games.presets.reach_along`), for the Homicidal
+   the reach along named directions (:func:`hjreach.measures.reach_along`), for the Homicidal
    Chauffeur the computed ``whole_plane`` flag next to the (6.2) prediction, and optionally
    the closed-loop validation rates (:func:`games.validate.validate_result`);
 5. writes ``cases/<case-id>/result.npz`` and then ``cases/<case-id>/row.json`` (each atomically:
@@ -99,7 +99,9 @@ def run_case(base: dict, measures: dict, case: dict, out_dir: str, threads: int 
     """
     from hjreach.result import json_default  # noqa: F401 (import check before timing)
 
-    from ..presets import DomainClippingWarning, reach_along, solve_scenario, subcell_volume
+    from hjreach.measures import DomainClippingWarning, reach_along, subcell_volume
+
+    from ..scenario import solve_scenario
     from . import adapter
 
     t_start = time.perf_counter()
