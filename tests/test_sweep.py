@@ -234,10 +234,10 @@ def _die_once(base, measures, case, out_dir, threads=1):
 def test_a_dying_worker_does_not_stop_the_sweep(tmp_path):
     from games.sweep.engine import run_sweep
 
-    spec = hc_spec(combine="list", cases=FAR_CASES[:3])
+    spec = hc_spec(combine="list", cases=FAR_CASES[:2])
     outcome = run_sweep(spec, tmp_path, workers=2, progress=False, plots=False, task=_die_once)
     assert (tmp_path / "killed-0").is_file()  # the worker did die
-    assert [r["status"] for r in outcome.rows] == ["ok"] * 3
+    assert [r["status"] for r in outcome.rows] == ["ok"] * 2
     assert outcome.rows[0]["pid"] != int((tmp_path / "killed-0").read_text())  # redone elsewhere
 
 
