@@ -80,7 +80,8 @@ Methods and properties (abstract unless a default is given):
     ``[-1, 1]`` for a car, a world heading (rad) for a holonomic player.
 ``plot_markers() -> dict``
     Keyword arguments of :func:`hjreach.plotting.plot_result`: ``capture_radius``,
-    ``pursuer`` (the pose of the frame's owner in game coordinates) and ``pursuer_label``.
+    ``pursuer`` (the pose of the frame's owner in game coordinates), ``pursuer_label`` and,
+    optionally, ``frame_note`` (a line saying what the frame's coordinates mean).
     Default: capture radius, owner at the origin heading ``+x``, labelled "pursuer".
 
 The registry

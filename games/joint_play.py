@@ -84,14 +84,18 @@ def hit_time_values(result, horizon):
     return np.where(np.isfinite(h), h, 2.0 * horizon + 1.0)
 
 
-def make_play(strategy, game, result, lookahead_s, on="value"):
-    """Both players' strategies on the value (``on="value"``) or on the hitting time."""
+def make_play(strategy, game, result, lookahead_s, on="value", time_dep=None):
+    """Both players' strategies on the value (``on="value"``) or on the hitting time.
+
+    ``time_dep``: play on the stored times (True) or on the final value (False); default:
+    whenever the result stores several times (:func:`games.play_policy.play_policy` decides
+    for validation and simulation)."""
     if strategy not in STRATEGIES:
         raise InputError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     if on == "hit_time":
         horizon = float(result.metadata.get("horizon", result.times[-1]))
         return JointOptimalPlay(game, result.grid, hit_time_values(result, horizon), strategy, lookahead_s)
-    if time_dependent(result):
+    if (time_dependent(result) if time_dep is None else time_dep):
         return JointOptimalPlay(game, result.grid, result.values, strategy, lookahead_s,
                                 times=result.times, horizon=float(result.times[-1]))
     return JointOptimalPlay(game, result.grid, result.value, strategy, lookahead_s)

@@ -252,8 +252,15 @@ class TwoCars(Game):
         return {"v1": speed, "w1_max": turn_rate}
 
     def plot_markers(self) -> dict:
-        """The capture circle and the frame's owner at the origin heading ``+x``."""
-        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, 0.0), pursuer_label=self.frame)
+        """The capture circle, the frame's owner at the origin heading ``+x``, and what the
+        frame's coordinates and ``psi`` mean (``frame_note``)."""
+        if self.frame == "evader":
+            note = ("evader's frame (Air3D): (x, y) is the pursuer's position relative to the evader (at the "
+                    "origin, heading +x); psi = pursuer's heading - evader's heading")
+        else:
+            note = ("pursuer's frame: (x, y) is the evader's position relative to the pursuer (at the origin, "
+                    "heading +x); psi = evader's heading - pursuer's heading")
+        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, 0.0), pursuer_label=self.frame, frame_note=note)
 
     def in_frame(self, frame: str) -> TwoCars:
         """The same game in ``frame``."""
