@@ -12,12 +12,15 @@ Subcommands and the functions behind them:
 ``solve``     :func:`games.scenario.run_scenario` on a preset, a game or a TOML scenario file
 ``presets``   :data:`games.scenario.PRESETS`
 ``mesh``      :func:`hjreach.mesh.export_zero_set`
-``plot``      :func:`hjreach.plotting.plot_result`
+``plot``      :func:`hjreach.plotting.plot_result` / :func:`hjreach.plotting.plot_isochrones`
+``view``      :func:`hjreach.view.write_view` (interactive HTML)
 ``validate``  :func:`games.validate.validate_result`
+``simulate``  :func:`games.trajectory.play_from_state` (one run from a given state)
 ``pursuer``   :func:`wmr.equivalent.equivalent_pursuer`
 ``table``     :func:`wmr.equivalent.table_one`
 ``export``    :func:`hjreach.matlab.export_mat`
 ``compare``   :func:`hjreach.compare.compare_results`
+``sweep``     :func:`games.sweep.engine.run_sweep` (Dask), ``sweep-plot`` :func:`games.sweep.plots.make_plots`
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that creates its parser and sets
 ``func`` (a function of the parsed namespace returning the exit status), and append it to
@@ -29,17 +32,60 @@ parameters (:attr:`games.base.Game.PARAMETERS`); no game is named here.
 """
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
-import math
-import os
+import signal
 import sys
-import warnings
+
+_pending_signal = []
+
+if __name__ == "__main__":  # `python -m cli`: note a signal that arrives while the modules load
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_sig, lambda signum, frame: _pending_signal.append(signum))
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import warnings  # noqa: E402
 
 PROG = "hjreach"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+EXIT_BROKEN_PIPE = 141          # 128 + SIGPIPE, what a shell reports for a tool cut off by `head`
+
+
+# --------------------------------------------------------------------------- signals
+# Ctrl-C and SIGTERM must be honoured at any moment.  Some imports (trimesh's optional
+# dependencies) catch BaseException while they run, so a KeyboardInterrupt raised inside them is
+# lost: the handler also records the signal, and :func:`interruption_point` (called after the
+# heavy imports, in progress callbacks and before output lands) raises it again.
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C (temporary files removed) but ending with status 143."""
+
+
+def _on_signal(signum, frame):
+    _pending_signal.append(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def install_signal_handlers():
+    """SIGINT and SIGTERM raise (and record) an interruption; see :func:`interruption_point`."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.signal(sig, _on_signal)
+        except (ValueError, OSError):  # not the main thread
+            pass
+
+
+def interruption_point():
+    """Raise the interruption a signal asked for, if a swallowing import ate it."""
+    if _pending_signal:
+        signum = _pending_signal[-1]
+        _pending_signal.clear()
+        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
 class UsageError(Exception):
@@ -162,6 +208,7 @@ def load_result(path: str):
     """An hjreach result from a ``.npz`` file, or a one-line usage error."""
     import hjreach
 
+    interruption_point()
     if not path.lower().endswith(".npz"):
         raise UsageError(f"{path!r} is not an hjreach result (expected a .npz file)")
     try:
@@ -180,6 +227,7 @@ def _progress_bar(quiet: bool):
                bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed} elapsed, ETA {remaining}]")
 
     def progress(tau, horizon, steps):
+        interruption_point()
         bar.total = horizon
         bar.n = tau
         bar.set_description_str(f"time-to-go {tau:.3f}/{horizon:g} s, {steps} steps", refresh=False)
@@ -294,6 +342,13 @@ def add_game_options(p, exclude=(), only_game=None, defaults=None):
             g.add_argument(option, dest=name, type=_parameter_type(option, specs), help=text)
 
 
+def _integrator(order: int) -> str:
+    """The time integrator of ``--rk ORDER`` (:data:`hjreach.TIME_INTEGRATORS`)."""
+    import hjreach
+
+    return next(name for name, n in hjreach.TIME_INTEGRATORS.items() if n == order)
+
+
 def _add_numerics(p, horizon_help="time-to-go (s)"):
     import hjreach
 
@@ -302,8 +357,11 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
                    help="LO:HI per axis, e.g. --domain=-6:20,-10:10,0:2pi (use '=' when LO is negative)")
     p.add_argument("--horizon", type=positive("--horizon"), help=horizon_help)
     p.add_argument("--scheme", choices=list(hjreach.SCHEMES), help="spatial scheme")
-    p.add_argument("--rk", type=int, choices=[1, 2, 3], help="TVD Runge-Kutta order")
+    p.add_argument("--rk", type=int, choices=sorted(hjreach.TIME_INTEGRATORS.values()),
+                   help="TVD Runge-Kutta order")
     p.add_argument("--cfl", type=positive("--cfl"), help="CFL number in (0, 1]")
+    p.add_argument("--force", action="store_true",
+                   help="go on even when the up-front estimate exceeds 10^7 time steps or 80%% of the free memory")
 
 
 def _add_solve(subparsers):
@@ -329,6 +387,18 @@ def _add_solve(subparsers):
     p.add_argument("--times", type=parse_times, help="extra output times (s), comma separated; keeps all")
     p.add_argument("--hitting-time", action="store_true", help="also store the time to capture per node")
     p.add_argument("--float32", action="store_true", help="store values in float32")
+    p.add_argument("--dissipation", choices=["global", "local", "locallocal"],
+                   help="Lax-Friedrichs dissipation: global (default), local, or local-local (ToolboxLS names)")
+    p.add_argument("--convergence-tol", dest="convergence_tol", type=positive("--convergence-tol"), metavar="TOL",
+                   help="stop once the largest change of V per second falls below TOL (the tube has converged)")
+    sets = p.add_argument_group(
+        "target and obstacles (shape tables as in scenario files, TOML inline syntax; axes by state name)")
+    sets.add_argument("--target", metavar="SHAPE", type=lambda t: _shape_option(t, "--target"),
+                      help='replace the capture set, e.g. --target \'{type = "box", lo = [-1, -1], hi = [1, 1], '
+                           'axes = ["x", "y"]}\' (types: ball, cylinder, box, union, intersection, complement, '
+                           'game = the capture set; velocity = [...] moves it)')
+    sets.add_argument("--obstacle", metavar="SHAPE", action="append", type=lambda t: _shape_option(t, "--obstacle"),
+                      help="states the pursuer may not enter (reach-avoid); repeat for several (their union)")
     add_game_options(p)
     s = p.add_argument_group("slipping pursuer (sets the pursuer's speed and turn bound)")
     s.add_argument("--pursuer-speed", type=positive("--pursuer-speed"), metavar="V",
@@ -337,6 +407,15 @@ def _add_solve(subparsers):
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_solve)
+
+
+def _shape_option(text, option):
+    from hjreach.shapes import parse_inline
+
+    try:
+        return parse_inline(text, option)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def scenario_from_args(args):
@@ -389,9 +468,14 @@ def scenario_from_args(args):
     if args.scheme is not None:
         overrides["scheme"] = args.scheme
     if args.rk is not None:
-        overrides["time_integrator"] = f"rk{args.rk}"
+        overrides["time_integrator"] = _integrator(args.rk)
     if getattr(args, "mode", None) is not None:
         overrides["mode"] = args.mode
+    for key in ("dissipation", "convergence_tol", "target"):
+        if getattr(args, key, None) is not None:
+            overrides[key] = getattr(args, key)
+    if getattr(args, "obstacle", None):
+        overrides["obstacles"] = tuple(scenario.obstacles) + tuple(args.obstacle)
     if overrides:
         scenario = scenario.replace(**overrides)
     if speed is not None:
@@ -491,14 +575,18 @@ def _cmd_solve(args) -> int:
     out = check_output_path(args.out, ".npz")
     settings = scenario.settings(**({"cfl": cfl} if cfl is not None else {}),
                                  dtype="float32" if args.float32 else "float64")
-    scenario.grid.check_memory(settings.dtype)
+    if not args.force:
+        scenario.grid.check_memory(settings.dtype)
     if args.times is not None:
         bad = [t for t in args.times if not 0 < t <= scenario.horizon]
         if bad:
             raise UsageError(f"--times must lie in (0, horizon={scenario.horizon:g}], got {bad}")
+    from hjreach.guard import allow_large
+
+    interruption_point()
     progress, close = _progress_bar(args.quiet)
     try:
-        with warnings.catch_warnings(record=True) as caught:
+        with warnings.catch_warnings(record=True) as caught, (allow_large() if args.force else _nothing()):
             warnings.simplefilter("always", DomainClippingWarning)
             result = run_scenario(scenario, settings=settings, pursuer_model=model, progress=progress,
                                   times=args.times, keep="all" if args.times else "last",
@@ -506,8 +594,8 @@ def _cmd_solve(args) -> int:
     finally:
         close()
     for w in caught:
-        if issubclass(w.category, DomainClippingWarning):
-            print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+        if w.category.__module__.split(".")[0] in ("hjreach", "games", "wmr"):
+            print(f"{PROG}: warning: {' '.join(str(w.message).split())}", file=sys.stderr)
     path = result.save(out)
     meta = result.metadata
     summary = {
@@ -515,9 +603,12 @@ def _cmd_solve(args) -> int:
         "pursuer_model": model,
         "grid": list(scenario.shape), "lo": list(scenario.lo), "hi": list(scenario.hi),
         "horizon_s": scenario.horizon, "mode": scenario.mode, "scheme": settings.scheme,
-        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
+        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "dissipation": settings.dissipation,
+        "obstacles": len(scenario.obstacles), "custom_target": scenario.target is not None,
+        "converged": meta.get("converged"), "final_time_s": meta.get("final_time"), "steps": meta["steps"],
         "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
-        "volume": result.volume(), "boundary_touch": meta["boundary_touch"], "out": str(path),
+        "volume": result.volume(), "volume_unit": _volume_unit(meta), "boundary_touch": meta["boundary_touch"],
+        "out": str(path),
     }
     if args.json:
         _print_json(summary)
@@ -532,11 +623,45 @@ def _cmd_solve(args) -> int:
           f"{' x '.join(f'[{a:g}, {b:g}]' for a, b in zip(scenario.lo, scenario.hi))}, "
           f"{'tube' if scenario.mode == 'brt' else 'set'} to {scenario.horizon:g} s, "
           f"{settings.scheme} + {settings.time_integrator}, cfl {settings.cfl:g}")
-    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s)")
-    print(f"  volume of the set: {summary['volume']:.6g}")
+    if scenario.target is not None or scenario.obstacles:
+        print(f"  target: {'custom' if scenario.target is not None else 'the capture set'}; "
+              f"obstacles: {len(scenario.obstacles)} (reach-avoid)" if scenario.obstacles else
+              "  target: custom; no obstacles")
+    stop = (f", converged at time-to-go {meta['final_time']:.4g} s (tolerance {scenario.convergence_tol:g} per s)"
+            if meta.get("converged") else "")
+    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s){stop}")
+    unit = _volume_unit(meta)
+    print(f"  {'area' if scenario.grid.ndim == 2 else 'volume'} of the set: {summary['volume']:.6g}"
+          + (f" {unit}" if unit else ""))
     print(f"  set touches the domain boundary: {touch}")
     print(f"  wrote {path}")
+    _note_play_policy(result, str(path))
     return 0
+
+
+def _volume_unit(meta):
+    """Unit of a result's set measure from its metadata (``m²·rad``; empty if unknown)."""
+    from hjreach.plotting import volume_unit
+
+    units = meta.get("units")
+    names = meta.get("state_names") or []
+    if isinstance(units, dict):
+        units = [units.get(n, "") for n in names]
+    return volume_unit(units or [])
+
+
+def _note_play_policy(result, path):
+    """After a solve: say on stderr when the result cannot steer validation or simulation."""
+    from games.play_policy import PlayPolicyError, play_policy
+
+    try:
+        play_policy(result, "auto", path)
+    except PlayPolicyError as exc:
+        text = str(exc).split("; solve again with output times: ")
+        fix = text[1].split(" (or validate")[0] if len(text) > 1 else ""
+        print(f"{PROG}: note: the tube is still growing at the horizon and {path} stores one time, so "
+              f"`validate` and `simulate` will refuse it; to play the game from it, solve with output times: {fix}",
+              file=sys.stderr)
 
 
 # --------------------------------------------------------------------------- presets
@@ -633,7 +758,7 @@ def _cmd_run(args) -> int:
     options = dict(speed_mps=args.speed, friction=args.friction, **params,
                    shape=(args.grid[0] if args.grid and len(args.grid) == 1 else args.grid),
                    horizon=args.horizon, scheme=args.scheme,
-                   time_integrator=None if args.rk is None else f"rk{args.rk}")
+                   time_integrator=None if args.rk is None else _integrator(args.rk))
     if args.domain is not None:
         options["lo"], options["hi"] = args.domain
     scenario, model = default_run_scenario(**options)        # validates before any work
@@ -643,7 +768,8 @@ def _cmd_run(args) -> int:
         if len(slip_shape) != 4 or slip_shape[-1] % 2 == 0:
             raise UsageError(f"--slip-grid needs 4 numbers NX,NY,NPSI,NW with NW odd, got {args.slip_grid}")
     settings = scenario.settings(**({"cfl": args.cfl} if args.cfl is not None else {}))
-    scenario.grid.check_memory(settings.dtype)
+    if not args.force:
+        scenario.grid.check_memory(settings.dtype)
     progress, close = _progress_bar(args.quiet)
     bars = []
 
@@ -659,13 +785,24 @@ def _cmd_run(args) -> int:
         if not args.json and not args.quiet:
             print(f"{PROG} run: {line}", file=sys.stderr)
 
+    from hjreach.runfolder import FolderBusyError, staged_folder
+
+    interruption_point()  # a Ctrl-C swallowed by the imports above
+    from hjreach.guard import allow_large
+
     try:
-        summary = run_pipeline(out, scenario=scenario, pursuer_model=model, cfl=args.cfl,
-                               pursuers=args.pursuers, samples=args.samples, margin=args.margin,
-                               band=args.band, seed=args.seed, mesh=mesh, progress=progress,
-                               validation_progress=validation_progress, log=log,
-                               slip_aware=not args.no_slip_aware, slip_shape=slip_shape,
-                               slip_pursuers=args.slip_pursuers)
+        with staged_folder(out, info={"command": "hjreach run"}) as stage, \
+                (allow_large() if args.force else _nothing()):
+            summary = run_pipeline(stage, scenario=scenario, pursuer_model=model, cfl=args.cfl,
+                                   pursuers=args.pursuers, samples=args.samples, margin=args.margin,
+                                   band=args.band, seed=args.seed, mesh=mesh, progress=progress,
+                                   validation_progress=validation_progress, log=log,
+                                   slip_aware=not args.no_slip_aware, slip_shape=slip_shape,
+                                   slip_pursuers=args.slip_pursuers)
+            interruption_point()
+            summary = _replace_paths(summary, str(stage), str(out))
+    except FolderBusyError as exc:
+        raise UsageError(str(exc)) from None
     finally:
         close()
         for c in bars:
@@ -675,6 +812,23 @@ def _cmd_run(args) -> int:
     else:
         print(format_run_summary(summary))
     return 0
+
+
+def _nothing():
+    import contextlib
+
+    return contextlib.nullcontext()
+
+
+def _replace_paths(obj, old, new):
+    """The run summary names the staging folder; name the final one."""
+    if isinstance(obj, str):
+        return obj.replace(old, new)
+    if isinstance(obj, dict):
+        return {k: _replace_paths(v, old, new) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_replace_paths(v, old, new) for v in obj)
+    return obj
 
 
 # --------------------------------------------------------------------------- mesh
@@ -717,14 +871,17 @@ def _cmd_mesh(args) -> int:
     check_output_path(args.out, tuple(MESH_FORMATS if ndim == 3 else CONTOUR_FORMATS))
     summary = export_zero_set(result, args.out, level=args.level)
     data = summary.to_dict()
+    data["measure_unit"] = _volume_unit(result.metadata if isinstance(result.metadata, dict) else {})
     if args.json:
         _print_json(data)
         return 0
     unit = "volume" if ndim == 3 else "area"
     print(f"{summary.kind} of {args.result} at V = {args.level:g}: {summary.vertices} vertices"
           + (f", {summary.faces} faces" if ndim == 3 else f" in {summary.contours} contour(s)"))
-    print(f"  enclosed {unit}: {summary.measure:.6g} (grid cells with V <= {args.level:g}: "
-          f"{summary.grid_measure:.6g}; with boundary nodes halved: {summary.domain_measure:.6g})")
+    vu = _volume_unit(result.metadata if isinstance(result.metadata, dict) else {})
+    vu = f" {vu}" if vu else ""
+    print(f"  enclosed {unit}: {summary.measure:.6g}{vu} (grid cells with V <= {args.level:g}: "
+          f"{summary.grid_measure:.6g}{vu}; with boundary nodes halved: {summary.domain_measure:.6g}{vu})")
     print(f"  watertight: {'yes' if summary.watertight else 'NO'}")
     if summary.caps:
         caps = ", ".join(f"axis {c['axis']} {c['side']}" + (" (periodic seam)" if c.get("periodic_seam") else "")
@@ -737,9 +894,26 @@ def _cmd_mesh(args) -> int:
 # --------------------------------------------------------------------------- plot
 
 
+def _obstacle_for_figure(result):
+    """The result's obstacle as an array for figures (a moving one at the horizon), or None."""
+    from games.reach_avoid import result_obstacle
+
+    try:
+        obstacle = result_obstacle(result)
+    except ValueError:
+        return None
+    if obstacle is None:
+        return None
+    if hasattr(obstacle, "at"):
+        meta = result.metadata if isinstance(result.metadata, dict) else {}
+        obstacle = obstacle.at(float(meta.get("horizon", result.times[-1])))
+    return obstacle
+
+
 def _markers(result):
-    """Plot markers of the result's game (:meth:`games.base.Game.plot_markers`), or none
-    for a result of no registered game."""
+    """Plot markers of the result's game (:meth:`games.base.Game.plot_markers`: capture radius,
+    the frame owner's pose and label, and ``frame_note``), or none for a result of no
+    registered game."""
     from games.validate import game_from_result
     from hjreach.errors import InputError
 
@@ -761,6 +935,11 @@ def _add_plot(subparsers):
                    help="3-D: third-axis values, comma separated, e.g. 0,0.5pi,pi (at most 9)")
     p.add_argument("--no-surface", action="store_true", help="3-D: leave out the isosurface render")
     p.add_argument("--level", type=lambda t: parse_number(t, "--level"), default=0.0, help="set level (default 0)")
+    p.add_argument("--style", choices=["auto", "set", "value", "isochrones"], default="auto",
+                   help="set: the set filled; value: a colour map of V with the set's boundary; isochrones "
+                        "(2-D, needs --hitting-time at solve): lines of equal time to capture and the tube at "
+                        "each stored time; auto (default): isochrones when the result stores hitting times, "
+                        "else set")
     p.add_argument("--title", help="figure title")
     p.set_defaults(func=_cmd_plot)
 
@@ -773,13 +952,77 @@ def _cmd_plot(args) -> int:
     ndim = result.grid.ndim
     if ndim not in (2, 3):
         raise UsageError(f"plot: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
-    options = dict(_markers(result), level=args.level, title=args.title)
+    options = dict(_markers(result), title=args.title, obstacle=_obstacle_for_figure(result))
+    style = args.style
+    if style == "auto":
+        style = "isochrones" if ndim == 2 and result.hit_time is not None else "set"
+    if style == "isochrones":
+        if ndim != 2:
+            raise UsageError("plot: --style isochrones draws 2-D results; for a 3-D result use set or value")
+        if result.hit_time is None:
+            raise UsageError(f"plot: --style isochrones needs hitting times, which {args.result!r} does not store: "
+                             "solve again with --hitting-time (and --times T1,T2,... for the tubes)")
+        if args.level != 0.0:
+            raise UsageError("plot: --level does not apply to --style isochrones (the set is V <= 0)")
+        from hjreach.plotting import plot_isochrones
+
+        path = plot_isochrones(result, args.out, **options)
+        print(f"wrote {path} (time to capture: isochrones of the hitting time"
+              + (", and the tube at each stored time)" if result.values is not None else ")"))
+        return 0
+    options.update(level=args.level, style=style)
     if ndim == 3:
         options.update(slices=args.slices, surface=not args.no_surface)
     elif args.slices is not None or args.no_surface:
         raise UsageError("plot: --slices and --no-surface apply to 3-D results; this result is 2-D")
     path = plot_result(result, args.out, **options)
     print(f"wrote {path}")
+    return 0
+
+
+# --------------------------------------------------------------------------- view
+
+
+def _add_view(subparsers):
+    p = subparsers.add_parser(
+        "view", help="write an interactive 3-D view of a result (one HTML file, works offline)",
+        description="Write a self-contained HTML page (plotly, embedded: no server, no network) that shows "
+                    "the set's boundary, slices coloured by V and the capture cylinder of a 3-D result, "
+                    "rotating in a browser; a 2-D result is shown as a colour map with the set's boundary "
+                    "and, when stored, the isochrones of the time to capture. Needs plotly "
+                    "(pip install \"hjreach[view]\").")
+    p.add_argument("result", help="result file (.npz)")
+    p.add_argument("--out", required=True, help="page to write (.html)")
+    p.add_argument("--slices", type=lambda t: [parse_number(x, "--slices") for x in t.split(",") if x.strip()],
+                   help="3-D: third-axis values of the slice planes, e.g. 0,0.5pi,pi (default 0, pi/2, pi, 3pi/2)")
+    p.add_argument("--level", type=lambda t: parse_number(t, "--level"), default=0.0, help="set level (default 0)")
+    p.add_argument("--title", help="page title")
+    p.set_defaults(func=_cmd_view)
+
+
+def _cmd_view(args) -> int:
+    result = load_result(args.result)
+    check_output_path(args.out, (".html", ".htm"))
+    try:
+        from hjreach.view import write_view
+
+        import plotly  # noqa: F401
+    except ImportError:
+        raise UsageError("view needs plotly, which is not installed: pip install \"hjreach[view]\"") from None
+    ndim = result.grid.ndim
+    if ndim not in (2, 3):
+        raise UsageError(f"view: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
+    if ndim == 2 and args.slices is not None:
+        raise UsageError("view: --slices applies to 3-D results; this result is 2-D")
+    markers = _markers(result)
+    options = dict(level=args.level, title=args.title, frame_note=markers.get("frame_note"))
+    if "capture_radius" in markers:
+        options["capture_radius"] = markers["capture_radius"]
+    if ndim == 3:
+        options["slices"] = args.slices
+    path = write_view(result, args.out, **options)
+    size = os.path.getsize(path) / 1e6
+    print(f"wrote {path} ({size:.1f} MB, self-contained: open it in a browser, no server needed)")
     return 0
 
 
@@ -817,10 +1060,44 @@ def _add_validate(subparsers):
     p.add_argument("--inside-play", choices=["value", "hit-time"], default="value",
                    help="inside states: steer by the value (default) or play the minimum-time game on "
                         "the hitting time (needs a result solved with --hitting-time)")
+    p.add_argument("--play", choices=["auto", "time-dependent", "stationary"], default="auto",
+                   help="the players' feedback: time-dependent steers by V(., T - t) from the stored times; "
+                        "stationary steers by V(., T) throughout (optimal only for a converged tube); auto "
+                        "(default): time-dependent when times are stored, stationary when the tube had "
+                        "converged, else refuse and print the solve command that stores the times")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--force", action="store_true",
+                   help="go on even when the estimate exceeds 10^7 simulated steps or 10^6 samples")
     p.add_argument("--plot", metavar="FILE.png", help="draw a few trajectories")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_validate)
+
+
+#: Largest simulated steps (samples x 2 sides x steps per run) and samples of one validate.
+VALIDATE_STEP_LIMIT = 10_000_000
+VALIDATE_SAMPLE_LIMIT = 1_000_000
+
+
+def check_validation_size(result, samples, dt, long_factor, force=False):
+    """Refuse, before any work, a validation step larger than a tenth of the horizon or one
+    whose simulated step count is beyond :data:`VALIDATE_STEP_LIMIT` (unless ``force``)."""
+    horizon = float(result.metadata.get("horizon") or result.times[-1])
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise UsageError(f"validate: the result's horizon {horizon!r} is not a positive number")
+    if dt > horizon / 10:
+        raise UsageError(f"--dt {dt:g} s is too coarse for the horizon {horizon:g} s: it must be at most a tenth "
+                         f"of it ({horizon / 10:g} s)")
+    per_run = math.ceil(long_factor * horizon / dt)
+    total = 2 * samples * per_run
+    if force:
+        return
+    if samples > VALIDATE_SAMPLE_LIMIT:
+        raise UsageError(f"--samples {samples} is beyond {VALIDATE_SAMPLE_LIMIT:.0e} states per side; give fewer "
+                         "or --force")
+    if total > VALIDATE_STEP_LIMIT:
+        raise UsageError(f"validate would simulate about {total:.3g} steps (2 x {samples} runs of {per_run} steps of "
+                         f"{dt:g} s over {long_factor:g} x {horizon:g} s), beyond {VALIDATE_STEP_LIMIT:.0e}; use a "
+                         "larger --dt, fewer --samples, or --force")
 
 
 def _cmd_validate(args) -> int:
@@ -832,6 +1109,7 @@ def _cmd_validate(args) -> int:
         check_output_path(args.plot, ".png", "--plot")
     if args.long_factor < 1:
         raise UsageError(f"--long-factor must be >= 1, got {args.long_factor:g}")
+    check_validation_size(result, args.samples, args.dt, args.long_factor, args.force)
     from games.slip_validate import SLIP_PURSUERS, game_from_slip_result, validate_slip_aware
 
     slip_game = game_from_slip_result(result)
@@ -868,12 +1146,18 @@ def _cmd_validate(args) -> int:
     if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
         raise UsageError(f"validate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
                          "does not record one: give --friction MU")
+    from games.play_policy import PlayPolicyError, play_policy
+
+    try:
+        play_policy(result, args.play, args.result)      # refuse before any simulation
+    except PlayPolicyError as exc:
+        raise UsageError(f"validate: {exc}") from None
     progress, close = _count_bar(args.quiet, f"validate {args.pursuer}")
     try:
         report = validate_result(result, pursuer=args.pursuer, samples=args.samples, margin=args.margin,
                                  band=args.band, seed=args.seed, dt=args.dt, long_factor=args.long_factor,
                                  friction=args.friction, strategy=args.strategy, inside_play=inside_play,
-                                 progress=progress)
+                                 progress=progress, policy=args.play, path=args.result)
     finally:
         close()
     if args.plot is not None:
@@ -884,6 +1168,74 @@ def _cmd_validate(args) -> int:
         print(format_validation(report))
         if args.plot is not None:
             print(f"  wrote {args.plot}")
+    return 0
+
+
+# --------------------------------------------------------------------------- simulate
+
+
+def _add_simulate(subparsers):
+    from games.validate import PURSUERS, STRATEGIES
+
+    p = subparsers.add_parser(
+        "simulate", help="play the game from a state you give; write the trajectory and a figure",
+        description="Play the game from the game state --state (the result's coordinates and frame, e.g. "
+                    "x,y,psi), both players steering by the value function, until capture or "
+                    "--duration; write the trajectory (CSV or JSON: time, both players' world poses, the "
+                    "game state, V and the distance) and optionally a figure. The feedback follows the same "
+                    "rule as validate (--play).")
+    p.add_argument("result", help="result file (.npz)")
+    p.add_argument("--state", required=True,
+                   type=lambda t: [parse_number(x, "--state") for x in t.split(",") if x.strip()],
+                   help="initial game state, comma separated (pi allowed), e.g. --state=3,0,pi")
+    p.add_argument("--out", required=True, help="trajectory file (.csv or .json)")
+    p.add_argument("--plot", metavar="FILE.png", help="also draw the run")
+    p.add_argument("--duration", type=positive("--duration"), help="longest run, s (default twice the horizon)")
+    p.add_argument("--dt", type=positive("--dt"), default=0.01, help="simulation step, s (default 0.01)")
+    p.add_argument("--pursuer", choices=PURSUERS, default="kinematic", help="pursuer model (default kinematic)")
+    p.add_argument("--friction", type=positive("--friction"), help="friction of the slipping robot")
+    p.add_argument("--strategy", choices=list(STRATEGIES), default="lookahead",
+                   help="how the players use the value function (default lookahead)")
+    p.add_argument("--play", choices=["auto", "time-dependent", "stationary"], default="auto",
+                   help="the players' feedback (as for validate)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _cmd_simulate(args) -> int:
+    from games.play_policy import PlayPolicyError
+    from games.trajectory import TRAJECTORY_FORMATS, play_from_state, plot_trajectory
+    from games.validate import game_from_result, result_friction
+
+    result = load_result(args.result)
+    check_output_path(args.out, TRAJECTORY_FORMATS)
+    if args.plot is not None:
+        check_output_path(args.plot, ".png", "--plot")
+    game_from_result(result)
+    if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
+        raise UsageError(f"simulate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
+                         "does not record one: give --friction MU")
+    try:
+        traj = play_from_state(result, args.state, duration=args.duration, dt=args.dt, strategy=args.strategy,
+                               pursuer=args.pursuer, friction=args.friction, policy=args.play, path=args.result)
+    except PlayPolicyError as exc:
+        raise UsageError(f"simulate: {exc}") from None
+    out = traj.write(args.out)
+    fig = plot_trajectory(traj, result, args.plot, frame_note=_markers(result).get("frame_note")) \
+        if args.plot is not None else None
+    s = traj.summary
+    if args.json:
+        _print_json(dict(s, out=str(out), plot=str(fig) if fig else None))
+        return 0
+    st = ", ".join(f"{n} = {v:.4g}" for n, v in zip(s["state_names"], s["state0"]))
+    print(f"{s['game']} from {st}: V(x0, T) = {s['value0']:+.4f}, predicted {s['predicted']} "
+          f"(T = {s['horizon_s']:g} s)")
+    print(f"  play: {s['play']['policy']} ({s['play']['reason']})")
+    if s["captured"]:
+        print(f"  captured at {s['capture_time_s']:.3f} s")
+    else:
+        print(f"  not captured in {s['duration_s']:g} s; closest approach {s['min_distance_m']:.3f} m")
+    print(f"  wrote {out} ({len(traj.columns['t_s'])} samples)" + (f" and {fig}" if fig else ""))
     return 0
 
 
@@ -904,7 +1256,13 @@ def _add_pursuer(subparsers):
 
 
 def _cmd_pursuer(args) -> int:
-    from wmr.equivalent import equivalent_pursuer, max_lateral_force, min_turn_radius_esc, optimal_lateral_slip
+    from wmr.equivalent import (
+        equivalent_pursuer,
+        format_equivalent,
+        max_lateral_force,
+        min_turn_radius_esc,
+        optimal_lateral_slip,
+    )
 
     try:
         eq = equivalent_pursuer(args.speed, args.friction)
@@ -919,15 +1277,7 @@ def _cmd_pursuer(args) -> int:
     if args.json:
         _print_json(data)
         return 0
-    print(f"slipping robot at {eq.speed_mps:g} m/s on friction {eq.friction:g}:")
-    print(f"  peak lateral force {data['max_lateral_force_N']:.4g} N at lateral slip "
-          f"eta_opt = {data['eta_opt_mps']:.4g} m/s")
-    print(f"  equivalent kinematic pursuer: R = {eq.radius_m:.4f} m, turn bound v/R = "
-          f"{eq.max_turn_rate_radps:.4f} rad/s")
-    if args.esc:
-        print(f"  closed-loop ESC sharpest turn: R = {data['radius_esc_m']:.4f} m "
-              f"({100 * (data['radius_esc_m'] / eq.radius_m - 1):+.2f} % of (6.6)), turn bound "
-              f"{data['max_turn_rate_esc_radps']:.4f} rad/s")
+    print(format_equivalent(data))
     return 0
 
 
@@ -948,26 +1298,13 @@ def _add_table(subparsers):
 
 
 def _cmd_table(args) -> int:
-    from wmr.equivalent import SEED_TABLE_I, table_one
+    from wmr.equivalent import format_table_one, table_one
 
     rows = table_one(esc=not args.no_esc)
     if args.json:
         _print_json([{k: row[k] for k in TABLE_KEYS} for row in rows])
         return 0
-    seed = {(r["speed_mps"], r["friction"]): r for r in SEED_TABLE_I}
-    head = (f"{'v (m/s)':>7} {'mu':>4} {'max F3 (N)':>10} {'eta_opt (m/s)':>13} {'R (6.6) (m)':>11} "
-            f"{'R ESC (m)':>9} {'ESC/(6.6)':>9} {'printed R':>10}")
-    print(head)
-    print("-" * len(head))
-    for r in rows:
-        s = seed.get((r["speed_mps"], r["friction"]), {})
-        esc = r["radius_esc_m"]
-        ratio = "-" if not math.isfinite(esc) else f"{100 * (esc / r['radius_formula_m'] - 1):+.1f}%"
-        esc_text = "-" if not math.isfinite(esc) else f"{esc:.3f}"
-        print(f"{r['speed_mps']:7g} {r['friction']:4g} {r['max_lateral_force_N']:10.2f} {r['eta_opt_mps']:13.3f} "
-              f"{r['radius_formula_m']:11.3f} {esc_text:>9} {ratio:>9} {s.get('radius_m', math.nan):10g}")
-    print("the dissertation's Table I prints eta_opt = 1.1 m/s at 3 m/s; a constant optimal slip angle gives 0.54 m/s, "
-          "which reproduces its radii 8.8 and 2.9 m")
+    print(format_table_one(rows))
     return 0
 
 
@@ -1042,8 +1379,20 @@ def _cmd_compare(args) -> int:
 # --------------------------------------------------------------------------- entry point
 
 #: Functions that add one subcommand each to the subparsers.
-SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_validate, _add_pursuer,
+SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_view, _add_validate, _add_simulate,
+               _add_pursuer,
                _add_table, _add_export, _add_compare]
+
+
+def _add_sweeps(subparsers):
+    """``sweep`` and ``sweep-plot`` (:mod:`games.sweep.command`; Dask is imported only when they run)."""
+    from games.sweep.command import add_sweep, add_sweep_plot
+
+    add_sweep(subparsers)
+    add_sweep_plot(subparsers)
+
+
+SUBCOMMANDS.append(_add_sweeps)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -1060,6 +1409,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """hjreach's own warnings in one line; others as Python shows them."""
+    if category.__module__.split(".")[0] in ("hjreach", "games", "wmr"):
+        print(f"{PROG}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def _start():
+    """What the program sets before any heavy import (see :mod:`hjreach.runtime`)."""
+    install_signal_handlers()
+    warnings.showwarning = _show_warning
+    text = os.environ.get("NUMBA_NUM_THREADS")
+    if text is not None and text.strip() != "":
+        try:
+            ok = int(text.strip()) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise UsageError(f"environment variable NUMBA_NUM_THREADS must be an integer >= 1, got {text!r}")
+    from hjreach.runtime import configure_threads
+
+    configure_threads()
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status.
 
@@ -1067,25 +1441,41 @@ def main(argv=None) -> int:
     stderr and status 2; with ``--traceback`` they show their traceback.  Any other
     exception is a bug and is not caught.
     """
-    from hjreach.errors import InputError
-
     argv = list(sys.argv[1:] if argv is None else argv)
     traceback = "--traceback" in argv
     argv = [a for a in argv if a != "--traceback"]
+    input_errors = (UsageError,)
     try:
+        _start()  # checks the environment before numba is imported
+        from hjreach.errors import InputError
+
+        input_errors = (UsageError, InputError)
+        interruption_point()
         args = build_parser().parse_args(argv)
-        return int(args.func(args) or 0)
-    except (UsageError, InputError) as exc:
+        interruption_point()
+        status = int(args.func(args) or 0)
+        interruption_point()
+        return status
+    except Terminated:
+        print(f"{PROG}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except input_errors as exc:
         if traceback:
             raise
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # the reader went away (`hjreach presets --json | head`): stop quietly, as Unix tools
+        # do on SIGPIPE; point stdout at devnull so the interpreter's final flush is silent too
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except OSError as exc:
         print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -80,13 +80,16 @@ Methods and properties (abstract unless a default is given):
     ``[-1, 1]`` for a car, a world heading (rad) for a holonomic player.
 ``plot_markers() -> dict``
     Keyword arguments of :func:`hjreach.plotting.plot_result`: ``capture_radius``,
-    ``pursuer`` (the pose of the frame's owner in game coordinates) and ``pursuer_label``.
+    ``pursuer`` (the pose of the frame's owner in game coordinates), ``pursuer_label`` and,
+    optionally, ``frame_note`` (a line saying what the frame's coordinates mean).
     Default: capture radius, owner at the origin heading ``+x``, labelled "pursuer".
 
 The registry
 ------------
 :data:`GAMES` maps names to classes.  :func:`get_game` and :func:`make_game` look games up
-and refuse unknown names and parameters with an :class:`hjreach.InputError`.  Games outside
+and refuse unknown names and parameters with an :class:`hjreach.InputError`.  A game module
+inside this package is imported with the package (``games/__init__.py`` imports every module
+whose class sets ``PARAMETERS``), so a new file is all it takes.  Games outside
 this package are found by importing their module first, or listed for the command line in
 the environment variable ``HJREACH_GAMES`` (module names, comma separated) or as entry
 points of the group ``hjreach.games`` (:func:`load_plugins`).

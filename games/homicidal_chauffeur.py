@@ -299,27 +299,11 @@ class HomicidalChauffeur(Game):
         """``g = v2 / v1``."""
         return self.v2 / self.v1
 
-    @property
-    def pursuer_speed(self) -> float:
-        return self.v1
-
-    @property
-    def evader_speed(self) -> float:
-        return self.v2
-
-    @property
-    def pursuer_turn_rate(self) -> float:
-        """Pursuer's turn-rate bound ``v1 / R`` (rad/s)."""
-        return self.v1 / self.R
-
-    @property
-    def evader_turn_rate(self) -> float:
-        """The evader picks its direction freely: ``inf``."""
-        return math.inf
-
-    @property
-    def capture_radius(self) -> float:
-        return self.l
+    pursuer_speed = property(lambda self: self.v1, doc="Pursuer speed v1 (m/s).")
+    evader_speed = property(lambda self: self.v2, doc="Evader speed v2 (m/s).")
+    pursuer_turn_rate = property(lambda self: self.v1 / self.R, doc="Pursuer's turn-rate bound v1 / R (rad/s).")
+    evader_turn_rate = property(lambda self: math.inf, doc="The evader picks its direction freely: inf.")
+    capture_radius = property(lambda self: self.l, doc="Capture radius l (m).")
 
     @classmethod
     def pursuer_overrides(cls, speed, turn_rate) -> dict:
@@ -327,8 +311,10 @@ class HomicidalChauffeur(Game):
         return {"v1": speed, "R": speed / turn_rate}
 
     def plot_markers(self) -> dict:
-        """The capture circle and the pursuer at the origin heading ``+y``."""
-        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, math.pi / 2), pursuer_label="pursuer")
+        """The capture circle, the pursuer at the origin heading ``+y``, and the frame's meaning."""
+        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, math.pi / 2), pursuer_label="pursuer",
+                    frame_note="pursuer's frame: (x, y) is the evader's position relative to the pursuer, "
+                               "who sits at the origin heading +y")
 
     def whole_plane_capture(self) -> bool:
         """Criterion (6.2) for these parameters."""

@@ -187,6 +187,7 @@ class TwoCars(Game):
                    dict(v1=2.0, v2=2.0, R1=1.3, R2=2.0, l=0.48), "escape (against pure pursuit)"),
     )
     bounds_depend_on_p = False
+    periods = {"psi": 2 * math.pi}  # psi is a relative heading (checked against a periodic axis)
     control_bounds = ("pursuer: turn fraction u1 in [-1, 1], w1 = w1_max u1; "
                       "evader: u2 in [-1, 1], w2 = w2_max u2 (+ counter-clockwise)")
     hamiltonian = staticmethod(hamiltonian)
@@ -226,25 +227,11 @@ class TwoCars(Game):
         """Evader's minimum turning radius (m)."""
         return self.v2 / self.w2_max if self.w2_max > 0 else math.inf
 
-    @property
-    def pursuer_speed(self) -> float:
-        return self.v1
-
-    @property
-    def evader_speed(self) -> float:
-        return self.v2
-
-    @property
-    def pursuer_turn_rate(self) -> float:
-        return self.w1_max
-
-    @property
-    def evader_turn_rate(self) -> float:
-        return self.w2_max
-
-    @property
-    def capture_radius(self) -> float:
-        return self.l
+    pursuer_speed = property(lambda self: self.v1, doc="Pursuer speed v1 (m/s).")
+    evader_speed = property(lambda self: self.v2, doc="Evader speed v2 (m/s).")
+    pursuer_turn_rate = property(lambda self: self.w1_max, doc="Pursuer turn-rate bound w1_max (rad/s).")
+    evader_turn_rate = property(lambda self: self.w2_max, doc="Evader turn-rate bound w2_max (rad/s).")
+    capture_radius = property(lambda self: self.l, doc="Capture radius l (m).")
 
     @classmethod
     def pursuer_overrides(cls, speed, turn_rate) -> dict:
@@ -252,8 +239,15 @@ class TwoCars(Game):
         return {"v1": speed, "w1_max": turn_rate}
 
     def plot_markers(self) -> dict:
-        """The capture circle and the frame's owner at the origin heading ``+x``."""
-        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, 0.0), pursuer_label=self.frame)
+        """The capture circle, the frame's owner at the origin heading ``+x``, and what the
+        frame's coordinates and ``psi`` mean (``frame_note``)."""
+        if self.frame == "evader":
+            note = ("evader's frame (Air3D): (x, y) is the pursuer's position relative to the evader (at the "
+                    "origin, heading +x); psi = pursuer's heading - evader's heading")
+        else:
+            note = ("pursuer's frame: (x, y) is the evader's position relative to the pursuer (at the origin, "
+                    "heading +x); psi = evader's heading - pursuer's heading")
+        return dict(capture_radius=self.l, pursuer=(0.0, 0.0, 0.0), pursuer_label=self.frame, frame_note=note)
 
     def in_frame(self, frame: str) -> TwoCars:
         """The same game in ``frame``."""

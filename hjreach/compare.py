@@ -36,7 +36,7 @@ from scipy.spatial import cKDTree
 from .grid import Grid
 from .mesh import zero_level_simplices
 from .result import Result
-from .errors import InputError, InputTypeError
+from .errors import InputError, InputTypeError, number
 
 __all__ = ["Comparison", "compare_results", "load_any"]
 
@@ -56,6 +56,36 @@ def load_any(source, *, periodic=None) -> Result:
         raise InputError(f"result file must end in .npz or .mat, got {str(path)!r}")
     raise InputTypeError(f"a result must be a hjreach.Result or a path to a .npz or .mat file, "
                     f"got {type(source).__name__}")
+
+
+def _meta(result):
+    meta = getattr(result, "metadata", None)
+    return meta if isinstance(meta, dict) else {}
+
+
+def _frame_notes(ra, rb):
+    """Notes when A and B are not the same problem: other game, frame or parameters.
+
+    A node-by-node comparison of results in different frames (e.g. two cars in the pursuer's
+    and in the evader's frame) compares different states at each node, so a high agreement
+    means nothing; say so instead of letting the number stand alone.
+    """
+    ma, mb = _meta(ra), _meta(rb)
+    pa, pb = ma.get("parameters") or {}, mb.get("parameters") or {}
+    notes = []
+    if ma.get("game") and mb.get("game") and ma["game"] != mb["game"]:
+        notes.append(f"A is a {ma['game']} result and B a {mb['game']} result: their states are not the same "
+                     "quantities, so the agreement below compares unlike things")
+        return notes
+    fa, fb = pa.get("frame"), pb.get("frame")
+    if fa and fb and fa != fb:
+        notes.append(f"A is in the {fa}'s frame and B in the {fb}'s frame: each node means a different state "
+                     "in the two results, so the node-by-node agreement below does not measure whether they "
+                     "agree; bring one into the other's frame first (games.two_cars.swap_frame)")
+    diff = sorted(k for k in set(pa) & set(pb) if k != "frame" and pa[k] != pb[k])
+    if diff:
+        notes.append("the game parameters differ: " + ", ".join(f"{k} {pa[k]!r} vs {pb[k]!r}" for k in diff))
+    return notes
 
 
 @dataclass(frozen=True)
@@ -271,12 +301,7 @@ def compare_results(a, b, *, level=0.0, periodic=None) -> Comparison:
     a_label = str(a) if isinstance(a, (str, Path)) else "A"
     b_label = str(b) if isinstance(b, (str, Path)) else "B"
     ra, rb = load_any(a, periodic=periodic), load_any(b, periodic=periodic)
-    try:
-        level = float(level)
-    except (TypeError, ValueError):
-        raise InputTypeError(f"level must be a number, got {level!r}") from None
-    if not math.isfinite(level):
-        raise InputError(f"level must be finite, got {level!r}")
+    level = number("level", level)
     ga, gb = ra.grid, rb.grid
     if ga.ndim != gb.ndim:
         raise InputError(f"cannot compare a {ga.ndim}-D result with a {gb.ndim}-D one")
@@ -288,6 +313,7 @@ def compare_results(a, b, *, level=0.0, periodic=None) -> Comparison:
     va = np.asarray(ra.value, dtype=np.float64)
     vb = np.asarray(rb.value, dtype=np.float64)
     notes = []
+    notes += _frame_notes(ra, rb)
     same = _same_grid(ga, gb)
     if same:
         vb_on_a = vb
