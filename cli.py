@@ -549,7 +549,7 @@ def _cmd_solve_slip(args) -> int:
                "hi": list(grid.hi), "horizon_s": horizon, "mode": "brt", "scheme": settings.scheme,
                "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
                "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
-               "volume": result.volume(), "boundary_touch": meta["boundary_touch"], "out": str(path)}
+               "volume": result.volume(), "boundary_touch": meta.get("boundary_touch"), "out": str(path)}
     if args.json:
         _print_json(summary)
         return 0
