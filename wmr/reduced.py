@@ -98,11 +98,13 @@ from .esc import (
     ESCGains,
     _control_step,
     _gain_vector,
-    _real,
 )
-from .model import _TLIM as _MODEL_TLIM
-from .model import SlippingRobot, _advance, _as_pose
+from .model import SlippingRobot
+from .model import advance as _advance
+from .model import as_pose as _as_pose
 from .params import DEFAULT, RobotParams
+from .shared import ROBOT_TLIM as _MODEL_TLIM
+from .shared import real as _real
 from .traction import check_friction
 
 __all__ = ["ReducedModel", "LaggedYawRatePursuer", "LaggedKinematicCar", "identify",
