@@ -567,7 +567,10 @@ def _add_run(subparsers):
                     "and validate the set by closed-loop simulation with the kinematic and the "
                     "slipping pursuer. Defaults: grid " + "x".join(map(str, d["shape"])) +
                     f", horizon {d['horizon']:g} s, {d['scheme']} + {d['time_integrator']} "
-                    "(about a minute on two cores); --grid, --domain and --horizon scale it up.")
+                    "(about a minute on two cores); --grid, --domain and --horizon scale it up. "
+                    f"Not the same problem as `hjreach solve {RUN_JOB['preset']}`: that preset takes the "
+                    "dissertation's rounded R1 = 1.3 m on a 61x49x40 grid to 5 s; run derives R1 = 1.309 m "
+                    "from the robot by (6.6) and solves a smaller domain to 3 s.")
     p.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
     _add_numerics(p, horizon_help=f"time-to-go (s), default {d['horizon']:g}")
     p.add_argument("--speed", type=positive("--speed"), help=f"robot (pursuer) speed, m/s (default {d['speed_mps']:g})")

@@ -336,6 +336,21 @@ class HomicidalChauffeur(Game):
         """Criterion (6.2) for these parameters."""
         return capture_margin(self.speed_ratio, self.l / self.R) > 0.0
 
+    def boundary_advice(self, horizon: float):
+        """What to say when the set reaches the domain edge (None: the generic advice).
+
+        When (6.2) holds the capture region is the whole plane: the tube keeps growing and
+        reaches any domain's edge once the horizon is long enough, so a larger domain only
+        postpones the touch.
+        """
+        if not self.whole_plane_capture():
+            return None
+        return (f"expected here: (6.2) holds for these parameters, so the capture region is the whole plane and "
+                f"the tube grows until it fills any domain; by {horizon:g} s it has reached the edge, and near "
+                "the edge the set is cut by the domain (a larger domain only moves the touch to a later time). "
+                "To see the tube before it reaches the edge, solve with --times and read the earlier times, "
+                "or a shorter --horizon")
+
     # ------------------------------------------------------------------ controls
     def optimal_controls(self, x, p):
         """Optimal ``(phi,)`` of the pursuer and ``(psi,)`` of the evader at costate ``p``."""

@@ -87,8 +87,9 @@ for _s in (
              dict(v1=2.0, v2=2.0, R1=1.3, R2=2.0, l=0.48, frame="pursuer"),
              lo=(-3.0, -4.0, 0.0), hi=(7.0, 4.0, _TWO_PI), shape=(61, 49, 40),
              periodic=(False, False, True), horizon=5.0,
-             description="dissertation Fig. 6.16: slipping pursuer at 2 m/s on mu 0.3 (R1 = 1.3 m) "
-                         "vs evader 2 m/s, R2 = 2 m, l = 0.48 m"),
+             description="dissertation Fig. 6.16 as printed: slipping pursuer at 2 m/s on mu 0.3 with the "
+                         "dissertation's rounded R1 = 1.3 m vs evader 2 m/s, R2 = 2 m, l = 0.48 m (`hjreach run` "
+                         "derives R1 = 1.309 m by (6.6) and uses a 51x49x40 grid to 3 s)"),
     Scenario("two-cars-fig6.17", "two-cars",
              dict(v1=3.0, v2=2.0, R1=8.8, R2=2.0, l=0.48, frame="pursuer"),
              lo=(-3.0, -4.0, 0.0), hi=(7.0, 4.0, _TWO_PI), shape=(61, 49, 40),
@@ -124,8 +125,8 @@ RUN_JOB = dict(
     parameters=dict(v2=2.0, R2=2.0, l=0.48, frame="pursuer"),
     lo=(-1.5, -3.5, 0.0), hi=(6.0, 3.5, _TWO_PI), shape=(51, 49, 40),
     horizon=3.0, scheme="weno5", time_integrator="rk3",
-    description="hjreach run: the dissertation's Fig. 6.16, two cars with the slipping pursuer's "
-                "equivalent kinematic car",
+    description="hjreach run: the dissertation's Fig. 6.16 with the pursuer derived from the slipping robot "
+                "(R1 = 1.309 m by (6.6), not the preset's rounded 1.3 m), 51x49x40 grid, 3 s",
 )
 
 #: Which preset a bare game name stands for (its default problem), for the built-in games.

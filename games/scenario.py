@@ -310,7 +310,8 @@ def solve_scenario(scenario: Scenario, *, settings=None, progress=None, times=No
                                      "preset": scenario.name, "scenario": scenario.to_dict(),
                                      "units": dict(zip(dyn.state_names, dyn.state_units))},
                            **extra)
-    check_boundary(result, dyn.state_names, warn=warn)
+    advice = dyn.boundary_advice(horizon) if hasattr(dyn, "boundary_advice") else None
+    check_boundary(result, dyn.state_names, warn=warn, advice=advice)
     return result
 
 

@@ -25,12 +25,14 @@ class DomainClippingWarning(UserWarning):
     """The computed set reaches a non-periodic edge of the domain."""
 
 
-def check_boundary(result, state_names=None, warn: bool = True) -> list:
+def check_boundary(result, state_names=None, warn: bool = True, advice: str = None) -> list:
     """Report where ``result``'s set touches a non-periodic domain edge.
 
     Returns a list of ``{"axis": k, "name": state, "side": "lo" | "hi"}`` (also stored in
     ``result.metadata["boundary_touch"]``) and, if ``warn`` and the list is not empty,
-    issues a :class:`DomainClippingWarning` naming them.
+    issues a :class:`DomainClippingWarning` naming them.  ``advice`` replaces the default
+    advice (enlarge the domain or shorten the horizon) where the caller knows better, e.g.
+    a game whose capture region is the whole plane, whose tube reaches any edge in time.
     """
     names = state_names or result.metadata.get("state_names") or [f"axis {k}" for k in range(result.grid.ndim)]
     touches = [{"axis": int(k), "name": str(names[k]), "side": side} for k, side in result.boundary_touch()]
@@ -40,8 +42,10 @@ def check_boundary(result, state_names=None, warn: bool = True) -> list:
                           f"{t['name']} = "
                           f"{result.grid.lo[t['axis']] if t['side'] == 'lo' else result.grid.hi[t['axis']]:g})"
                           for t in touches)
-        warnings.warn(f"the computed set touches the domain boundary at {where}: it may be clipped; "
-                      "enlarge the domain or shorten the horizon", DomainClippingWarning, stacklevel=3)
+        if advice is None:
+            advice = "it may be clipped; enlarge the domain or shorten the horizon"
+        warnings.warn(f"the computed set touches the domain boundary at {where}: {advice}", DomainClippingWarning,
+                      stacklevel=3)
     return touches
 
 

@@ -45,3 +45,27 @@ def test_output_cut_off_by_the_reader_is_not_an_error():
                          shell=True, executable="/bin/bash", cwd=root, capture_output=True, text=True, timeout=120)
     assert "error" not in run.stderr.lower()
     assert run.stderr.split()[-1] in ("0", "141")       # 141 when the write came after the reader left
+
+
+def test_whole_plane_boundary_advice_and_the_two_fig616_problems():
+    import warnings
+
+    from games.homicidal_chauffeur import HomicidalChauffeur
+    from games.presets import RUN_JOB
+    from games.scenario import get_preset
+    from hjreach.measures import DomainClippingWarning, check_boundary
+
+    whole = HomicidalChauffeur(v1=2.0, v2=0.5, R=2.0, l=0.5)
+    limited = HomicidalChauffeur(v1=2.0, v2=1.5, R=1.3, l=0.24)
+    assert "whole plane" in whole.boundary_advice(12.0) and limited.boundary_advice(1.5) is None
+    grid = hjreach.Grid(lo=(-1, -1), hi=(1, 1), shape=(11, 11))
+    r = hjreach.Result(grid=grid, value=np.full(grid.shape, -1.0), times=np.array([1.0]), metadata={})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_boundary(r, ["x", "y"], advice=whole.boundary_advice(12.0))
+    text = str(caught[0].message)
+    assert caught[0].category is DomainClippingWarning and "enlarge the domain" not in text
+    # the preset and the run job are told apart in their descriptions
+    preset = get_preset("two-cars-fig6.16").description
+    assert "R1 = 1.3 m" in preset and "1.309" in preset and "hjreach run" in preset
+    assert "1.309" in RUN_JOB["description"] and "1.3 m" in RUN_JOB["description"]
