@@ -233,8 +233,16 @@ def _draw_value_map(fig, ax, x, y, v, level, colorbar=True):
     mesh = ax.pcolormesh(x, y, v.T, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=level, vmin=lo, vmax=hi),
                          shading="auto", rasterized=True)
     if colorbar:
-        fig.colorbar(mesh, ax=ax, shrink=0.85, label="value V (< level inside the set)")
+        cb = fig.colorbar(mesh, ax=ax, shrink=0.85, label="value V (< level inside the set)")
+        ticks = _diverging_ticks(lo, level, hi)
+        cb.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
     return mesh
+
+
+def _diverging_ticks(lo, level, hi):
+    """Ticks on both sides of a two-slope colour bar (its default puts none on the short side)."""
+    ticks = np.concatenate([np.linspace(lo, level, 3), np.linspace(level, hi, 5)])
+    return sorted({float(f"{t:.3g}") for t in ticks})
 
 
 def _draw_players(ax, grid, capture_radius, pursuer, capture_center, pursuer_label="pursuer"):
@@ -681,7 +689,9 @@ def slices_figure(result, *, slices=None, surface=True, capture_radius=None, pur
             ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
         slice_axes.append(ax)
     if style == "value":
-        fig.colorbar(m, ax=slice_axes, shrink=0.8, label="value V (< level inside the set)")
+        cb = fig.colorbar(m, ax=slice_axes, shrink=0.8, label="value V (< level inside the set)")
+        ticks = _diverging_ticks(m.norm.vmin, level, m.norm.vmax)
+        cb.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
     if surface:
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
