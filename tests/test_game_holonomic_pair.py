@@ -127,7 +127,9 @@ def test_python_api_matches_the_exact_tube():
 @pytest.fixture(scope="module")
 def solved(tmp_path_factory):
     path = tmp_path_factory.mktemp("holo") / "holo.npz"
-    assert main(["solve", "holonomic-pair", "--ve", "0.4", "--out", str(path), "--hitting-time", "--quiet"]) == 0
+    # the tube grows for ever (the pursuer is faster): validation needs it over time (--times)
+    assert main(["solve", "holonomic-pair", "--ve", "0.4", "--out", str(path), "--hitting-time",
+                 "--times", "0.25,0.5,0.75,1", "--quiet"]) == 0
     return path
 
 
@@ -143,7 +145,7 @@ def test_cli_solve_plot_mesh_validate(solved, tmp_path, capsys):
     capsys.readouterr()
     assert main(["validate", str(solved), "--samples", "6", "--json", "--quiet"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert rep["game"] == "holonomic-pair"
+    assert rep["game"] == "holonomic-pair" and rep["play"]["policy"] == "time-dependent"
     assert rep["inside"]["samples"] == rep["outside"]["samples"] == 6
     assert rep["inside"]["agree"] == 6 and rep["outside"]["agree"] == 6
     # a captured run takes the closing time (|x| - l) / (vp - ve)
