@@ -306,3 +306,16 @@ def test_curve_disagreements_measure_distance_in_cells():
     cells = {x["case_id"]: x["cells"] for x in d["disagree"]}
     assert cells[near["case_id"]] <= 1.0 < cells[far["case_id"]]
     assert d["beyond_one_cell"] == 1 and d["cell"] == pytest.approx((0.1, 0.1))
+
+
+def test_hash_ignores_the_label_but_not_the_scheme():
+    def spec(**base_over):
+        b = {"game": "homicidal-chauffeur", "parameters": {"v1": 1.0, "v2": 0.5, "R": 1.0, "l": 0.25},
+             "grid": {"lo": [-2.0, -2.0], "hi": [2.0, 2.0], "shape": 41}, "solver": {"horizon": 4.0}}
+        b.update(base_over)
+        return hc_spec(combine="list", cases=FAR_CASES[:1], base=b)
+
+    h = spec().expand()[0].hash
+    assert spec(description="another label", name="x").expand()[0].hash == h
+    assert spec(solver={"horizon": 4.0, "scheme": "weno5"}).expand()[0].hash == h  # the default, spelt out
+    assert spec(solver={"horizon": 4.0, "scheme": "eno2"}).expand()[0].hash != h

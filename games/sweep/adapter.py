@@ -56,6 +56,24 @@ _GRID_KEYS = {"lo", "hi", "shape", "periodic"}
 _SOLVER_KEYS = {"horizon", "mode", "scheme", "time_integrator", "cfl"}
 
 
+def scenario_defaults() -> dict:
+    """Scenario fields that have a default value, with it (JSON-like: tuples as lists)."""
+    import dataclasses
+
+    out = {}
+    for f in dataclasses.fields(Scenario):
+        if not f.init:
+            continue
+        if f.default is not dataclasses.MISSING:
+            d = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            d = f.default_factory()
+        else:
+            continue
+        out[f.name] = list(d) if isinstance(d, tuple) else d
+    return out
+
+
 def game_of(base: dict) -> str:
     """The game name of a resolved base."""
     return base["scenario"]["game"]

@@ -72,7 +72,7 @@ __all__ = ["SweepSpec", "Case", "load_spec", "spec_from_dict", "shipped_specs", 
 #: Folder of the sweep specs shipped with hjreach (runnable by name).
 SPEC_FOLDER = Path(__file__).resolve().parent / "specs"
 #: Bumped when the meaning of a case's result changes (it is part of every case hash).
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 MEASURE_DEFAULTS = dict(subdivisions=4, growth_interval_s=None, growth_tol=0.02, boundary="error",
                         validate=0, directions={})
@@ -148,9 +148,23 @@ def _canonical(obj):
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=float)
 
 
+def _hashed_base(base: dict) -> dict:
+    """The base as hashed: without the scenario's label (``name``, ``description``) and without
+    scenario fields at their default values, so that relabelling a sweep, or a newer hjreach
+    that adds a scenario option with a default, keeps the hashes of finished cases."""
+    sc = dict(base["scenario"])
+    for key in ("name", "description"):
+        sc.pop(key, None)
+    for key, default in adapter.scenario_defaults().items():
+        if key in sc and sc[key] == default:
+            sc.pop(key)
+    return {**base, "scenario": sc}
+
+
 def case_hash(spec: SweepSpec, values: dict) -> str:
-    """SHA-256 of everything that determines a case's result."""
-    payload = {"format": FORMAT_VERSION, "base": spec.base, "values": values,
+    """SHA-256 of everything that determines a case's result: the base scenario (less its
+    label and its default-valued fields), the case's axis values and the measures."""
+    payload = {"format": FORMAT_VERSION, "base": _hashed_base(spec.base), "values": values,
                "measures": {k: spec.measures[k] for k in sorted(spec.measures)}}
     return hashlib.sha256(_canonical(payload).encode()).hexdigest()
 
