@@ -88,6 +88,7 @@ def disc2d(work):
 # --------------------------------------------------------------------------- run
 
 
+@pytest.mark.slow
 def test_run_writes_every_file_and_validates(run_small):
     out, text = run_small
     for name in ("result.npz", "set.stl", "set.png", "validation-kinematic.png", "validation.json"):
@@ -296,7 +297,7 @@ def test_corrupt_and_foreign_files(tmp_path):
     for argv in cases:
         assert_usage_error(hj(*argv, check=False), argv[1].name)
     assert_usage_error(hj("mesh", foreign, "--out", tmp_path / "m.stl", check=False), "not an hjreach result")
-    assert_usage_error(hj("validate", junk, check=False), "not a readable")
+    assert_usage_error(hj("validate", junk, check=False), "corrupt or not an hjreach result")
     assert_usage_error(hj("mesh", tmp_path / "none.npz", "--out", tmp_path / "m.stl", check=False), "does not exist")
     assert list(p.name for p in tmp_path.iterdir() if p.suffix in (".stl", ".png", ".mat")) == []
 
