@@ -20,6 +20,7 @@ Subcommands and the functions behind them:
 ``table``     :func:`wmr.equivalent.table_one`
 ``export``    :func:`hjreach.matlab.export_mat`
 ``compare``   :func:`hjreach.compare.compare_results`
+``sweep``     :func:`games.sweep.engine.run_sweep` (Dask), ``sweep-plot`` :func:`games.sweep.plots.make_plots`
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that creates its parser and sets
 ``func`` (a function of the parsed namespace returning the exit status), and append it to
@@ -31,18 +32,60 @@ parameters (:attr:`games.base.Game.PARAMETERS`); no game is named here.
 """
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
-import math
-import os
+import signal
 import sys
-import warnings
+
+_pending_signal = []
+
+if __name__ == "__main__":  # `python -m cli`: note a signal that arrives while the modules load
+    for _sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(_sig, lambda signum, frame: _pending_signal.append(signum))
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import os  # noqa: E402
+import warnings  # noqa: E402
 
 PROG = "hjreach"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 EXIT_BROKEN_PIPE = 141          # 128 + SIGPIPE, what a shell reports for a tool cut off by `head`
+
+
+# --------------------------------------------------------------------------- signals
+# Ctrl-C and SIGTERM must be honoured at any moment.  Some imports (trimesh's optional
+# dependencies) catch BaseException while they run, so a KeyboardInterrupt raised inside them is
+# lost: the handler also records the signal, and :func:`interruption_point` (called after the
+# heavy imports, in progress callbacks and before output lands) raises it again.
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled like Ctrl-C (temporary files removed) but ending with status 143."""
+
+
+def _on_signal(signum, frame):
+    _pending_signal.append(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def install_signal_handlers():
+    """SIGINT and SIGTERM raise (and record) an interruption; see :func:`interruption_point`."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            signal.signal(sig, _on_signal)
+        except (ValueError, OSError):  # not the main thread
+            pass
+
+
+def interruption_point():
+    """Raise the interruption a signal asked for, if a swallowing import ate it."""
+    if _pending_signal:
+        signum = _pending_signal[-1]
+        _pending_signal.clear()
+        raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
 class UsageError(Exception):
@@ -165,6 +208,7 @@ def load_result(path: str):
     """An hjreach result from a ``.npz`` file, or a one-line usage error."""
     import hjreach
 
+    interruption_point()
     if not path.lower().endswith(".npz"):
         raise UsageError(f"{path!r} is not an hjreach result (expected a .npz file)")
     try:
@@ -183,6 +227,7 @@ def _progress_bar(quiet: bool):
                bar_format="{desc} {percentage:3.0f}%|{bar}| [{elapsed} elapsed, ETA {remaining}]")
 
     def progress(tau, horizon, steps):
+        interruption_point()
         bar.total = horizon
         bar.n = tau
         bar.set_description_str(f"time-to-go {tau:.3f}/{horizon:g} s, {steps} steps", refresh=False)
@@ -297,6 +342,13 @@ def add_game_options(p, exclude=(), only_game=None, defaults=None):
             g.add_argument(option, dest=name, type=_parameter_type(option, specs), help=text)
 
 
+def _integrator(order: int) -> str:
+    """The time integrator of ``--rk ORDER`` (:data:`hjreach.TIME_INTEGRATORS`)."""
+    import hjreach
+
+    return next(name for name, n in hjreach.TIME_INTEGRATORS.items() if n == order)
+
+
 def _add_numerics(p, horizon_help="time-to-go (s)"):
     import hjreach
 
@@ -305,8 +357,11 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
                    help="LO:HI per axis, e.g. --domain=-6:20,-10:10,0:2pi (use '=' when LO is negative)")
     p.add_argument("--horizon", type=positive("--horizon"), help=horizon_help)
     p.add_argument("--scheme", choices=list(hjreach.SCHEMES), help="spatial scheme")
-    p.add_argument("--rk", type=int, choices=[1, 2, 3], help="TVD Runge-Kutta order")
+    p.add_argument("--rk", type=int, choices=sorted(hjreach.TIME_INTEGRATORS.values()),
+                   help="TVD Runge-Kutta order")
     p.add_argument("--cfl", type=positive("--cfl"), help="CFL number in (0, 1]")
+    p.add_argument("--force", action="store_true",
+                   help="go on even when the up-front estimate exceeds 10^7 time steps or 80%% of the free memory")
 
 
 def _add_solve(subparsers):
@@ -318,7 +373,9 @@ def _add_solve(subparsers):
         "solve", help="compute the reach set of a preset, a game or a scenario file",
         description="Compute the backward reachable tube (or set) of a preset, of a game with "
                     f"its default problem, or of a TOML scenario file. Presets: {', '.join(PRESETS)}. "
-                    f"Games: {', '.join(GAMES)}. Options override the preset or file.")
+                    f"Games: {', '.join(GAMES)}. Options override the preset or file. Slip-aware games "
+                    "(the slipping robot's reduced model as the pursuer, by --pursuer-speed V --friction MU): "
+                    "two-cars-slip (x, y, psi, w), homicidal-chauffeur-slip (x, y, w).")
     p.add_argument("name", nargs="?", help="preset or game name (see `hjreach presets`)")
     p.add_argument("--scenario", metavar="FILE.toml", help="a whole problem in a TOML file "
                    f"(format: the example {EXAMPLE})")
@@ -411,7 +468,7 @@ def scenario_from_args(args):
     if args.scheme is not None:
         overrides["scheme"] = args.scheme
     if args.rk is not None:
-        overrides["time_integrator"] = f"rk{args.rk}"
+        overrides["time_integrator"] = _integrator(args.rk)
     if getattr(args, "mode", None) is not None:
         overrides["mode"] = args.mode
     for key in ("dissipation", "convergence_tol", "target"):
@@ -428,22 +485,108 @@ def scenario_from_args(args):
     return scenario, model, cfl
 
 
+def _cmd_solve_slip(args) -> int:
+    """``solve two-cars-slip|homicidal-chauffeur-slip --pursuer-speed V --friction MU``."""
+    import hjreach
+    from games.slip_pipeline import SLIP_GAMES, make_slip_game
+    from games.slip_validate import default_grid, solve_slip_aware
+
+    d = SLIP_GAMES[args.name]
+    if args.scenario is not None:
+        raise UsageError(f"--scenario does not apply to {args.name}")
+    if args.pursuer_speed is None or args.friction is None:
+        raise UsageError(f"{args.name} needs --pursuer-speed V and --friction MU (the slipping robot)")
+    for dest in ("v1", "R", "R1", "w1_max", "w2_max", "frame"):
+        if getattr(args, dest, None) is not None:
+            raise UsageError(f"--{dest.replace('_', '-')} does not apply to {args.name} (the pursuer is the "
+                             "slipping robot: give --pursuer-speed and --friction; the evader: --v2, --R2, --l)")
+    if getattr(args, "mode", None) == "brs":
+        raise UsageError(f"{args.name} is solved as a tube (--tube)")
+    out = check_output_path(args.out, ".npz")
+    n = 4 if args.name == "two-cars-slip" else 3
+    shape = d["shape"] if args.grid is None else (tuple(args.grid) * n if len(args.grid) == 1 else tuple(args.grid))
+    if len(shape) != n:
+        raise UsageError(f"--grid needs {n} numbers for {args.name} (the last is the yaw-rate axis), got {shape}")
+    if shape[-1] % 2 == 0:
+        raise UsageError(f"--grid: the yaw-rate axis needs an odd number of points (w = 0 a node), got {shape[-1]}")
+    lo, hi = d["lo"], d["hi"]
+    if args.domain is not None:
+        lo, hi = args.domain
+        if len(lo) not in (n - 1, n):
+            raise UsageError(f"--domain needs {n - 1} axes for {args.name} (the yaw-rate axis is "
+                             "[-w_max, w_max]), got {len(lo)}")
+    horizon = d["horizon"] if args.horizon is None else args.horizon
+    try:
+        game = make_slip_game(args.name, args.pursuer_speed, args.friction, v2=args.v2, R2=args.R2, l=args.l)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    kw = {}
+    if args.scheme is not None:
+        kw["scheme"] = args.scheme
+    if args.rk is not None:
+        kw["time_integrator"] = f"rk{args.rk}"
+    if args.cfl is not None:
+        kw["cfl"] = args.cfl
+    if args.float32:
+        kw["dtype"] = "float32"
+    settings = hjreach.SolverSettings(**kw)
+    grid = default_grid(game, shape, lo, hi)
+    grid.check_memory(settings.dtype)
+    if args.times is not None:
+        bad = [t for t in args.times if not 0 < t <= horizon]
+        if bad:
+            raise UsageError(f"--times must lie in (0, horizon={horizon:g}], got {bad}")
+    progress, close = _progress_bar(args.quiet)
+    try:
+        result = solve_slip_aware(game, grid, horizon, settings=settings, times=args.times,
+                                  keep="all" if args.times else "last", progress=progress)
+    finally:
+        close()
+    result.metadata["reduced_model"] = {k: v for k, v in game.reduced_model().to_dict().items() if k != "observed"}
+    path = result.save(out)
+    meta = result.metadata
+    summary = {"game": args.name, "parameters": meta["parameters"], "grid": list(grid.shape), "lo": list(grid.lo),
+               "hi": list(grid.hi), "horizon_s": horizon, "mode": "brt", "scheme": settings.scheme,
+               "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
+               "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
+               "volume": result.volume(), "boundary_touch": meta.get("boundary_touch"), "out": str(path)}
+    if args.json:
+        _print_json(summary)
+        return 0
+    params = ", ".join(f"{k}={_fmt(v)}" for k, v in meta["parameters"].items())
+    print(f"{args.name} ({params})")
+    print(f"  grid {'x'.join(map(str, grid.shape))}, tube to {horizon:g} s, {settings.scheme} + "
+          f"{settings.time_integrator}: {meta['steps']} steps in {meta['wall_time_s']:.2f} s "
+          f"(compile {meta['compile_time_s']:.2f} s)")
+    print(f"  volume of the set: {summary['volume']:.6g}")
+    print(f"  wrote {path}")
+    return 0
+
+
 def _cmd_solve(args) -> int:
     from games.scenario import run_scenario
+    from games.slip_pipeline import SLIP_GAMES
+
+    if args.name in SLIP_GAMES:
+        return _cmd_solve_slip(args)
     from hjreach.measures import DomainClippingWarning
 
     scenario, model, cfl = scenario_from_args(args)
     out = check_output_path(args.out, ".npz")
     settings = scenario.settings(**({"cfl": cfl} if cfl is not None else {}),
                                  dtype="float32" if args.float32 else "float64")
-    scenario.grid.check_memory(settings.dtype)
+    if not args.force:
+        scenario.grid.check_memory(settings.dtype)
     if args.times is not None:
         bad = [t for t in args.times if not 0 < t <= scenario.horizon]
         if bad:
             raise UsageError(f"--times must lie in (0, horizon={scenario.horizon:g}], got {bad}")
+    from hjreach.guard import allow_large
+
+    interruption_point()
     progress, close = _progress_bar(args.quiet)
     try:
-        with warnings.catch_warnings(record=True) as caught:
+        with warnings.catch_warnings(record=True) as caught, (allow_large() if args.force else _nothing()):
             warnings.simplefilter("always", DomainClippingWarning)
             result = run_scenario(scenario, settings=settings, pursuer_model=model, progress=progress,
                                   times=args.times, keep="all" if args.times else "last",
@@ -451,8 +594,8 @@ def _cmd_solve(args) -> int:
     finally:
         close()
     for w in caught:
-        if issubclass(w.category, DomainClippingWarning):
-            print(f"{PROG}: warning: {w.message}", file=sys.stderr)
+        if w.category.__module__.split(".")[0] in ("hjreach", "games", "wmr"):
+            print(f"{PROG}: warning: {' '.join(str(w.message).split())}", file=sys.stderr)
     path = result.save(out)
     meta = result.metadata
     summary = {
@@ -554,6 +697,8 @@ def _add_run(subparsers):
     from games.pursuers import PURSUERS
     from games.run_job import RUN_DEFAULTS
     from games.scenario import get_preset
+    from games.slip_pipeline import SLIP_PURSUERS_RUN, SLIP_SHAPE
+    from games.slip_validate import SLIP_PURSUERS
 
     d = RUN_DEFAULTS
     scenario = get_preset(RUN_JOB["preset"])
@@ -565,7 +710,9 @@ def _add_run(subparsers):
                     f"{d['friction']:g} by default), compute the {cls.title} reach tube ({evader}), "
                     "save it, export its isosurface mesh, draw the figures "
                     "and validate the set by closed-loop simulation with the kinematic and the "
-                    "slipping pursuer. Defaults: grid " + "x".join(map(str, d["shape"])) +
+                    "slipping pursuer; then the same for the slip-aware set (the robot's yaw rate as a "
+                    "4th state, its slip as a bounded disturbance), validated by the slipping robot. "
+                    "Defaults: grid " + "x".join(map(str, d["shape"])) +
                     f", horizon {d['horizon']:g} s, {d['scheme']} + {d['time_integrator']} "
                     "(about a minute on two cores); --grid, --domain and --horizon scale it up. "
                     f"Not the same problem as `hjreach solve {RUN_JOB['preset']}`: that preset takes the "
@@ -586,6 +733,12 @@ def _add_run(subparsers):
     v.add_argument("--seed", type=count("--seed", 0), help="random seed (default 0)")
     p.add_argument("--mesh", metavar="NAME", help=f"mesh file name in DIR: .stl, .ply, .obj or .glb "
                    f"(default {d['mesh']})")
+    sl = p.add_argument_group("slip-aware set (the robot's reduced model: yaw rate as a 4th state)")
+    sl.add_argument("--slip-grid", type=parse_shape, metavar="NX,NY,NPSI,NW",
+                    help="its grid (default " + ",".join(map(str, SLIP_SHAPE)) + "; NW odd)")
+    sl.add_argument("--slip-pursuers", type=parse_list("--slip-pursuers", SLIP_PURSUERS),
+                    help="its validation pursuers (default " + ",".join(SLIP_PURSUERS_RUN) + ")")
+    sl.add_argument("--no-slip-aware", action="store_true", help="skip the slip-aware set")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_run)
@@ -608,12 +761,18 @@ def _cmd_run(args) -> int:
     options = dict(speed_mps=args.speed, friction=args.friction, **params,
                    shape=(args.grid[0] if args.grid and len(args.grid) == 1 else args.grid),
                    horizon=args.horizon, scheme=args.scheme,
-                   time_integrator=None if args.rk is None else f"rk{args.rk}")
+                   time_integrator=None if args.rk is None else _integrator(args.rk))
     if args.domain is not None:
         options["lo"], options["hi"] = args.domain
     scenario, model = default_run_scenario(**options)        # validates before any work
+    slip_shape = None
+    if args.slip_grid is not None:
+        slip_shape = tuple(args.slip_grid) * 4 if len(args.slip_grid) == 1 else tuple(args.slip_grid)
+        if len(slip_shape) != 4 or slip_shape[-1] % 2 == 0:
+            raise UsageError(f"--slip-grid needs 4 numbers NX,NY,NPSI,NW with NW odd, got {args.slip_grid}")
     settings = scenario.settings(**({"cfl": args.cfl} if args.cfl is not None else {}))
-    scenario.grid.check_memory(settings.dtype)
+    if not args.force:
+        scenario.grid.check_memory(settings.dtype)
     progress, close = _progress_bar(args.quiet)
     bars = []
 
@@ -629,11 +788,24 @@ def _cmd_run(args) -> int:
         if not args.json and not args.quiet:
             print(f"{PROG} run: {line}", file=sys.stderr)
 
+    from hjreach.runfolder import FolderBusyError, staged_folder
+
+    interruption_point()  # a Ctrl-C swallowed by the imports above
+    from hjreach.guard import allow_large
+
     try:
-        summary = run_pipeline(out, scenario=scenario, pursuer_model=model, cfl=args.cfl,
-                               pursuers=args.pursuers, samples=args.samples, margin=args.margin,
-                               band=args.band, seed=args.seed, mesh=mesh, progress=progress,
-                               validation_progress=validation_progress, log=log)
+        with staged_folder(out, info={"command": "hjreach run"}) as stage, \
+                (allow_large() if args.force else _nothing()):
+            summary = run_pipeline(stage, scenario=scenario, pursuer_model=model, cfl=args.cfl,
+                                   pursuers=args.pursuers, samples=args.samples, margin=args.margin,
+                                   band=args.band, seed=args.seed, mesh=mesh, progress=progress,
+                                   validation_progress=validation_progress, log=log,
+                                   slip_aware=not args.no_slip_aware, slip_shape=slip_shape,
+                                   slip_pursuers=args.slip_pursuers)
+            interruption_point()
+            summary = _replace_paths(summary, str(stage), str(out))
+    except FolderBusyError as exc:
+        raise UsageError(str(exc)) from None
     finally:
         close()
         for c in bars:
@@ -643,6 +815,23 @@ def _cmd_run(args) -> int:
     else:
         print(format_run_summary(summary))
     return 0
+
+
+def _nothing():
+    import contextlib
+
+    return contextlib.nullcontext()
+
+
+def _replace_paths(obj, old, new):
+    """The run summary names the staging folder; name the final one."""
+    if isinstance(obj, str):
+        return obj.replace(old, new)
+    if isinstance(obj, dict):
+        return {k: _replace_paths(v, old, new) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return type(obj)(_replace_paths(v, old, new) for v in obj)
+    return obj
 
 
 # --------------------------------------------------------------------------- mesh
@@ -856,7 +1045,7 @@ def _add_validate(subparsers):
                     "on to --long-factor times the horizon). Also runs the game's starts named in "
                     "the dissertation.")
     p.add_argument("result", help="result file (.npz)")
-    p.add_argument("--pursuer", choices=PURSUERS, default="kinematic",
+    p.add_argument("--pursuer", choices=list(PURSUERS) + ["slipping-lag", "kinematic-lag"], default="kinematic",
                    help="pursuer model (default kinematic; slipping-* is the wheel-slip robot under "
                         "ESC or yaw-rate tracking control)")
     p.add_argument("--friction", type=positive("--friction"),
@@ -880,13 +1069,42 @@ def _add_validate(subparsers):
                         "(default): time-dependent when times are stored, stationary when the tube had "
                         "converged, else refuse and print the solve command that stores the times")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--force", action="store_true",
+                   help="go on even when the estimate exceeds 10^7 simulated steps or 10^6 samples")
     p.add_argument("--plot", metavar="FILE.png", help="draw a few trajectories")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_validate)
 
 
+#: Largest simulated steps (samples x 2 sides x steps per run) and samples of one validate.
+VALIDATE_STEP_LIMIT = 10_000_000
+VALIDATE_SAMPLE_LIMIT = 1_000_000
+
+
+def check_validation_size(result, samples, dt, long_factor, force=False):
+    """Refuse, before any work, a validation step larger than a tenth of the horizon or one
+    whose simulated step count is beyond :data:`VALIDATE_STEP_LIMIT` (unless ``force``)."""
+    horizon = float(result.metadata.get("horizon") or result.times[-1])
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise UsageError(f"validate: the result's horizon {horizon!r} is not a positive number")
+    if dt > horizon / 10:
+        raise UsageError(f"--dt {dt:g} s is too coarse for the horizon {horizon:g} s: it must be at most a tenth "
+                         f"of it ({horizon / 10:g} s)")
+    per_run = math.ceil(long_factor * horizon / dt)
+    total = 2 * samples * per_run
+    if force:
+        return
+    if samples > VALIDATE_SAMPLE_LIMIT:
+        raise UsageError(f"--samples {samples} is beyond {VALIDATE_SAMPLE_LIMIT:.0e} states per side; give fewer "
+                         "or --force")
+    if total > VALIDATE_STEP_LIMIT:
+        raise UsageError(f"validate would simulate about {total:.3g} steps (2 x {samples} runs of {per_run} steps of "
+                         f"{dt:g} s over {long_factor:g} x {horizon:g} s), beyond {VALIDATE_STEP_LIMIT:.0e}; use a "
+                         "larger --dt, fewer --samples, or --force")
+
+
 def _cmd_validate(args) -> int:
-    from games.pursuers import result_friction
+    from games.pursuers import PURSUERS, result_friction
     from games.validate import format_validation, game_from_result, plot_validation, validate_result
 
     result = load_result(args.result)
@@ -894,6 +1112,35 @@ def _cmd_validate(args) -> int:
         check_output_path(args.plot, ".png", "--plot")
     if args.long_factor < 1:
         raise UsageError(f"--long-factor must be >= 1, got {args.long_factor:g}")
+    check_validation_size(result, args.samples, args.dt, args.long_factor, args.force)
+    from games.slip_validate import SLIP_PURSUERS, game_from_slip_result, validate_slip_aware
+
+    slip_game = game_from_slip_result(result)
+    if slip_game is not None:
+        if args.pursuer not in SLIP_PURSUERS:
+            raise UsageError(f"validate: {args.result!r} is a slip-aware set; --pursuer must be one of "
+                             f"{', '.join(SLIP_PURSUERS)}, got {args.pursuer!r}")
+        if args.plot is not None or args.strategy != "lookahead" or args.inside_play != "value":
+            raise UsageError("validate: --plot, --strategy and --inside-play do not apply to a slip-aware set")
+        progress, close = _count_bar(args.quiet, f"validate {args.pursuer}")
+        try:
+            rep = validate_slip_aware(result, slip_game, args.pursuer, samples=args.samples, margin=args.margin,
+                                      band=args.band, seed=args.seed, dt=args.dt, long_factor=args.long_factor,
+                                      progress=progress)
+        finally:
+            close()
+        if args.json:
+            _print_json(rep)
+        else:
+            from games.validate import format_validation_table
+
+            print(f"validation of the slip-aware set {args.result} ({slip_game.name}) on the slice w = 0, "
+                  f"{args.samples} samples per side, margin {args.margin:g}, seed {args.seed}")
+            print(format_validation_table({args.pursuer: rep}))
+        return 0
+    if args.pursuer not in PURSUERS:
+        raise UsageError(f"validate: --pursuer {args.pursuer} is for slip-aware sets; this result needs one of "
+                         f"{', '.join(PURSUERS)}")
     game_from_result(result)
     inside_play = args.inside_play.replace("-", "_")
     if inside_play == "hit_time" and result.hit_time is None:
@@ -936,7 +1183,7 @@ def _add_simulate(subparsers):
     p = subparsers.add_parser(
         "simulate", help="play the game from a state you give; write the trajectory and a figure",
         description="Play the game from the game state --state (the result's coordinates and frame, e.g. "
-                    "x,y,psi for two cars), both players steering by the value function, until capture or "
+                    "x,y,psi), both players steering by the value function, until capture or "
                     "--duration; write the trajectory (CSV or JSON: time, both players' world poses, the "
                     "game state, V and the distance) and optionally a figure. The feedback follows the same "
                     "rule as validate (--play).")
@@ -1012,7 +1259,13 @@ def _add_pursuer(subparsers):
 
 
 def _cmd_pursuer(args) -> int:
-    from wmr.equivalent import equivalent_pursuer, max_lateral_force, min_turn_radius_esc, optimal_lateral_slip
+    from wmr.equivalent import (
+        equivalent_pursuer,
+        format_equivalent,
+        max_lateral_force,
+        min_turn_radius_esc,
+        optimal_lateral_slip,
+    )
 
     try:
         eq = equivalent_pursuer(args.speed, args.friction)
@@ -1027,15 +1280,7 @@ def _cmd_pursuer(args) -> int:
     if args.json:
         _print_json(data)
         return 0
-    print(f"slipping robot at {eq.speed_mps:g} m/s on friction {eq.friction:g}:")
-    print(f"  peak lateral force {data['max_lateral_force_N']:.4g} N at lateral slip "
-          f"eta_opt = {data['eta_opt_mps']:.4g} m/s")
-    print(f"  equivalent kinematic pursuer: R = {eq.radius_m:.4f} m, turn bound v/R = "
-          f"{eq.max_turn_rate_radps:.4f} rad/s")
-    if args.esc:
-        print(f"  closed-loop ESC sharpest turn: R = {data['radius_esc_m']:.4f} m "
-              f"({100 * (data['radius_esc_m'] / eq.radius_m - 1):+.2f} % of (6.6)), turn bound "
-              f"{data['max_turn_rate_esc_radps']:.4f} rad/s")
+    print(format_equivalent(data))
     return 0
 
 
@@ -1056,26 +1301,13 @@ def _add_table(subparsers):
 
 
 def _cmd_table(args) -> int:
-    from wmr.equivalent import SEED_TABLE_I, table_one
+    from wmr.equivalent import format_table_one, table_one
 
     rows = table_one(esc=not args.no_esc)
     if args.json:
         _print_json([{k: row[k] for k in TABLE_KEYS} for row in rows])
         return 0
-    seed = {(r["speed_mps"], r["friction"]): r for r in SEED_TABLE_I}
-    head = (f"{'v (m/s)':>7} {'mu':>4} {'max F3 (N)':>10} {'eta_opt (m/s)':>13} {'R (6.6) (m)':>11} "
-            f"{'R ESC (m)':>9} {'ESC/(6.6)':>9} {'printed R':>10}")
-    print(head)
-    print("-" * len(head))
-    for r in rows:
-        s = seed.get((r["speed_mps"], r["friction"]), {})
-        esc = r["radius_esc_m"]
-        ratio = "-" if not math.isfinite(esc) else f"{100 * (esc / r['radius_formula_m'] - 1):+.1f}%"
-        esc_text = "-" if not math.isfinite(esc) else f"{esc:.3f}"
-        print(f"{r['speed_mps']:7g} {r['friction']:4g} {r['max_lateral_force_N']:10.2f} {r['eta_opt_mps']:13.3f} "
-              f"{r['radius_formula_m']:11.3f} {esc_text:>9} {ratio:>9} {s.get('radius_m', math.nan):10g}")
-    print("the dissertation's Table I prints eta_opt = 1.1 m/s at 3 m/s; a constant optimal slip angle gives 0.54 m/s, "
-          "which reproduces its radii 8.8 and 2.9 m")
+    print(format_table_one(rows))
     return 0
 
 
@@ -1155,6 +1387,17 @@ SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_vi
                _add_table, _add_export, _add_compare]
 
 
+def _add_sweeps(subparsers):
+    """``sweep`` and ``sweep-plot`` (:mod:`games.sweep.command`; Dask is imported only when they run)."""
+    from games.sweep.command import add_sweep, add_sweep_plot
+
+    add_sweep(subparsers)
+    add_sweep_plot(subparsers)
+
+
+SUBCOMMANDS.append(_add_sweeps)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from games.scenario_file import EXAMPLE
 
@@ -1169,6 +1412,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    """hjreach's own warnings in one line; others as Python shows them."""
+    if category.__module__.split(".")[0] in ("hjreach", "games", "wmr"):
+        print(f"{PROG}: warning: {' '.join(str(message).split())}", file=sys.stderr)
+    else:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def _start():
+    """What the program sets before any heavy import (see :mod:`hjreach.runtime`)."""
+    install_signal_handlers()
+    warnings.showwarning = _show_warning
+    text = os.environ.get("NUMBA_NUM_THREADS")
+    if text is not None and text.strip() != "":
+        try:
+            ok = int(text.strip()) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise UsageError(f"environment variable NUMBA_NUM_THREADS must be an integer >= 1, got {text!r}")
+    from hjreach.runtime import configure_threads
+
+    configure_threads()
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status.
 
@@ -1176,15 +1444,28 @@ def main(argv=None) -> int:
     stderr and status 2; with ``--traceback`` they show their traceback.  Any other
     exception is a bug and is not caught.
     """
-    from hjreach.errors import InputError
-
     argv = list(sys.argv[1:] if argv is None else argv)
     traceback = "--traceback" in argv
     argv = [a for a in argv if a != "--traceback"]
+    input_errors = (UsageError,)
     try:
+        _start()  # checks the environment before numba is imported
+        from hjreach.errors import InputError
+
+        input_errors = (UsageError, InputError)
+        interruption_point()
         args = build_parser().parse_args(argv)
-        return int(args.func(args) or 0)
-    except (UsageError, InputError) as exc:
+        interruption_point()
+        status = int(args.func(args) or 0)
+        interruption_point()
+        return status
+    except Terminated:
+        print(f"{PROG}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except input_errors as exc:
         if traceback:
             raise
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
@@ -1198,9 +1479,6 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

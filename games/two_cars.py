@@ -187,6 +187,7 @@ class TwoCars(Game):
                    dict(v1=2.0, v2=2.0, R1=1.3, R2=2.0, l=0.48), "escape (against pure pursuit)"),
     )
     bounds_depend_on_p = False
+    periods = {"psi": 2 * math.pi}  # psi is a relative heading (checked against a periodic axis)
     control_bounds = ("pursuer: turn fraction u1 in [-1, 1], w1 = w1_max u1; "
                       "evader: u2 in [-1, 1], w2 = w2_max u2 (+ counter-clockwise)")
     hamiltonian = staticmethod(hamiltonian)
@@ -226,25 +227,11 @@ class TwoCars(Game):
         """Evader's minimum turning radius (m)."""
         return self.v2 / self.w2_max if self.w2_max > 0 else math.inf
 
-    @property
-    def pursuer_speed(self) -> float:
-        return self.v1
-
-    @property
-    def evader_speed(self) -> float:
-        return self.v2
-
-    @property
-    def pursuer_turn_rate(self) -> float:
-        return self.w1_max
-
-    @property
-    def evader_turn_rate(self) -> float:
-        return self.w2_max
-
-    @property
-    def capture_radius(self) -> float:
-        return self.l
+    pursuer_speed = property(lambda self: self.v1, doc="Pursuer speed v1 (m/s).")
+    evader_speed = property(lambda self: self.v2, doc="Evader speed v2 (m/s).")
+    pursuer_turn_rate = property(lambda self: self.w1_max, doc="Pursuer turn-rate bound w1_max (rad/s).")
+    evader_turn_rate = property(lambda self: self.w2_max, doc="Evader turn-rate bound w2_max (rad/s).")
+    capture_radius = property(lambda self: self.l, doc="Capture radius l (m).")
 
     @classmethod
     def pursuer_overrides(cls, speed, turn_rate) -> dict:
