@@ -117,6 +117,7 @@ LAG_CANDIDATES_S = (0.10, 0.15, 0.20, 0.25, 0.30)
 #: from the largest.
 FRACTION_CANDIDATES = (0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.25, 0.2, 0.15, 0.1)
 _SAFETY = 1.25
+_DEFAULT_GAINS = ESCGains()
 _TOLERANCE = 0.05
 _SETTLE_S = 0.05
 _REC_COLS = 10          # x y phi v eta omega w1 w2 | w_ref w_c
@@ -177,7 +178,7 @@ class LaggedYawRatePursuer:
     holonomic = False
 
     def __init__(self, model: ReducedModel, params: RobotParams = DEFAULT,
-                 gains: ESCGains = ESCGains(), control_period=1e-3):
+                 gains: ESCGains = _DEFAULT_GAINS, control_period=1e-3):
         if not isinstance(model, ReducedModel):
             raise TypeError(f"model must be a ReducedModel, got {type(model).__name__}")
         self.model = model
@@ -363,7 +364,7 @@ def _random_sequence(w_max, duration_s, seed):
 
 
 def simulate_full(speed_mps, friction, w_max, lag_s, sequence, duration_s=6.0, *,
-                  params: RobotParams = DEFAULT, gains: ESCGains = ESCGains(), control_period=1e-3,
+                  params: RobotParams = DEFAULT, gains: ESCGains = _DEFAULT_GAINS, control_period=1e-3,
                   every=1):
     """Full-model run of the prefilter + tracking loop from straight running at the origin.
 
@@ -380,7 +381,7 @@ def simulate_full(speed_mps, friction, w_max, lag_s, sequence, duration_s=6.0, *
     times = [c[0] for c in sequence] + [duration_s]
     rows = []
     k0 = 0
-    for j, (t0, wc) in enumerate(sequence):
+    for j, (_t0, wc) in enumerate(sequence):
         k1 = min(n_total, int(round(times[j + 1] / control_period)))
         n = k1 - k0
         if n <= 0:
@@ -422,7 +423,7 @@ def _residuals(rec, v, settle_s):
 
 
 def identify(speed_mps, friction, *, fractions=FRACTION_CANDIDATES, lags=LAG_CANDIDATES_S,
-             duration_s=6.0, params: RobotParams = DEFAULT, gains: ESCGains = ESCGains(),
+             duration_s=6.0, params: RobotParams = DEFAULT, gains: ESCGains = _DEFAULT_GAINS,
              control_period=1e-3, safety=_SAFETY, tolerance=_TOLERANCE) -> ReducedModel:
     """Identify the reduced model at ``speed_mps`` and ``friction`` (module docstring).
 
@@ -494,7 +495,7 @@ def identify(speed_mps, friction, *, fractions=FRACTION_CANDIDATES, lags=LAG_CAN
 
 
 def check_prediction(model: ReducedModel, seed=7, duration_s=5.0, *, params: RobotParams = DEFAULT,
-                     gains: ESCGains = ESCGains()) -> dict:
+                     gains: ESCGains = _DEFAULT_GAINS) -> dict:
     """Held-out check: full model vs the reduced model's nominal path on a random manoeuvre.
 
     Returns max position error (m), max heading error (rad), max yaw-rate error (rad/s), and
