@@ -305,7 +305,8 @@ def format_run_summary(summary: dict) -> str:
         m, so = sa["model"], sa["solve"]
         lines.append(f"slip-aware set (reduced model of the robot: yaw-rate prefilter, lag {m['lag_s']:g} s, "
                      f"w_max {m['w_max_radps']:.3f} rad/s = {m['fraction']:g} v/R; disturbances D_w "
-                     f"{m['d_omega_radps']:.3f} rad/s, D_eta {m['d_eta_mps']:.3f} m/s, D_v {m['d_speed_mps']:.3f} m/s):")
+                     f"{m['d_omega_radps']:.3f} rad/s, D_eta {m['d_eta_mps']:.3f} m/s, "
+                     f"D_v {m['d_speed_mps']:.3f} m/s):")
         lines.append(f"  grid {'x'.join(map(str, so['shape']))} (x, y, psi, w): {so['steps']} steps in "
                      f"{so['wall_time_s']:.1f} s (compile {so['compile_time_s']:.1f} s); change over the last "
                      f"interval {100 * so['volume_change_last_interval']:+.2f} %")

@@ -60,7 +60,8 @@ def plot_both_sets(kin_result, slip_result, path, *, capture_radius, psis=None, 
         ax.set_ylabel("y (m)")
         ax.grid(True, lw=0.3, alpha=0.5)
     fig.legend(handles=[Line2D([], [], color="#1f77b4", ls="-", label="kinematic-equivalent set (6.4)"),
-                        Line2D([], [], color="#d62728", ls="--", label="slip-aware set, robot driving straight (w = 0)")],
+                        Line2D([], [], color="#d62728", ls="--",
+                               label="slip-aware set, robot driving straight (w = 0)")],
                loc="lower center", ncol=2, fontsize=9)
     fig.suptitle(title or "capture sets: kinematic equivalent vs slip-aware (pursuer's frame)")
     fig.tight_layout(rect=(0, 0.07, 1, 0.95))

@@ -140,7 +140,7 @@ def _observer_update(cs, g, x):
 
 
 @njit(cache=True)
-def _control_step(cs, g, x, mode, cmd, vref, tau):
+def control_step(cs, g, x, mode, cmd, vref, tau):
     """One control period: observer, ESC or yaw-rate tracking, speed control, force tracking.
 
     mode 0: extremum-seeking turn, cmd = direction (+1 left, -1 right).
@@ -268,7 +268,7 @@ class ESCGains:
             raise ValueError(f"force_bound_factor must be > 0, got {self.force_bound_factor}")
 
 
-def _gain_vector(params: RobotParams, friction: float, gains: ESCGains, control_period: float):
+def gain_vector(params: RobotParams, friction: float, gains: ESCGains, control_period: float):
     g = np.zeros(_NG)
     g[_GM], g[_GI], g[_GIW] = params.M, params.I, params.Iw
     g[_GR], g[_GB], g[_GD] = params.r, params.b, params.d
@@ -350,7 +350,7 @@ class TurnController:
         self.yaw_rate_radps = real("yaw_rate_radps", yaw_rate_radps)
         self.params = params
         self.gains = gains
-        self._g = _gain_vector(params, self.friction, gains, self.control_period)
+        self._g = gain_vector(params, self.friction, gains, self.control_period)
         self._cs = np.zeros(_NCS)
         self._tau = np.zeros(2)
 
@@ -370,10 +370,10 @@ class TurnController:
     def __call__(self, t, state):
         x = np.asarray(state, dtype=float)
         if self.mode == "esc":
-            _control_step(self._cs, self._g, x, MODE_ESC, float(self.direction), self.speed_mps,
+            control_step(self._cs, self._g, x, MODE_ESC, float(self.direction), self.speed_mps,
                           self._tau)
         else:
-            _control_step(self._cs, self._g, x, MODE_TRACK, self.yaw_rate_radps, self.speed_mps,
+            control_step(self._cs, self._g, x, MODE_TRACK, self.yaw_rate_radps, self.speed_mps,
                           self._tau)
         return float(self._tau[0]), float(self._tau[1])
 
@@ -406,7 +406,7 @@ class LateralTractionObserver:
                  control_period=1e-3):
         self.friction = check_friction(friction)
         self.control_period = real("control_period", control_period, positive=True)
-        self._g = _gain_vector(params, self.friction, gains, self.control_period)
+        self._g = gain_vector(params, self.friction, gains, self.control_period)
         self._cs = np.zeros(_NCS)
 
     def update(self, state, applied_torques) -> float:
@@ -441,7 +441,7 @@ def run_closed_loop(cs, g, p, x, mode, cmd, vref, n_periods, T, max_substep, eve
     lim = p[_MODEL_TLIM]
     k_out = 0
     for k in range(n_periods):
-        _control_step(cs, g, x, mode, cmd, vref, tau)
+        control_step(cs, g, x, mode, cmd, vref, tau)
         tau[0] = min(max(tau[0], -lim), lim)
         tau[1] = min(max(tau[1], -lim), lim)
         cs[_T1P] = tau[0]

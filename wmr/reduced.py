@@ -91,17 +91,17 @@ from numba import njit
 
 from .equivalent import min_turn_radius_formula
 from .esc import (
-    _GKW,
-    _T1P,
-    _T2P,
     MODE_TRACK,
     ESCGains,
-    _control_step,
-    _gain_vector,
-    _real,
+    control_step,
+    gain_vector,
 )
-from .model import _TLIM as _MODEL_TLIM
-from .model import SlippingRobot, _advance, _as_pose
+from .model import SlippingRobot, advance, as_pose
+from .shared import ESC_GAIN_KW as _GKW
+from .shared import ESC_STATE_T1P as _T1P
+from .shared import ESC_STATE_T2P as _T2P
+from .shared import ROBOT_TLIM as _MODEL_TLIM
+from .shared import real
 from .params import DEFAULT, RobotParams
 from .traction import check_friction
 
@@ -136,7 +136,7 @@ def _run_lagged(cs, g, p, x, filt, wc, lag_s, vref, n_periods, T, max_substep, e
     for k in range(n_periods):
         wr = filt[0]
         cmd = wr + (wc - wr) / (lag_s * kw)
-        _control_step(cs, g, x, MODE_TRACK, cmd, vref, tau)
+        control_step(cs, g, x, MODE_TRACK, cmd, vref, tau)
         tau[0] = min(max(tau[0], -lim), lim)
         tau[1] = min(max(tau[1], -lim), lim)
         cs[_T1P] = tau[0]
@@ -147,7 +147,7 @@ def _run_lagged(cs, g, p, x, filt, wc, lag_s, vref, n_periods, T, max_substep, e
             out[k_out, 8] = wr
             out[k_out, 9] = wc
             k_out += 1
-        _advance(x, tau, p, T, max_substep)
+        advance(x, tau, p, T, max_substep)
         filt[0] = wc + (wr - wc) * a
     return k_out
 
@@ -184,9 +184,9 @@ class LaggedYawRatePursuer:
         self.max_turn_rate = model.w_max_radps
         self.lag_s = model.lag_s
         self.params = params
-        self.control_period = _real("control_period", control_period, positive=True)
+        self.control_period = real("control_period", control_period, positive=True)
         self.robot = SlippingRobot(params, self.friction)
-        self._g = _gain_vector(params, self.friction, gains, self.control_period)
+        self._g = gain_vector(params, self.friction, gains, self.control_period)
         self._cs = np.zeros(18)
         self._filt = np.zeros(1)
         self.state = self.robot.initial_state((0.0, 0.0, 0.0), self.speed)
@@ -203,7 +203,7 @@ class LaggedYawRatePursuer:
         w = float(yaw_rate)
         if not (math.isfinite(w) and abs(w) <= self.max_turn_rate * (1 + 1e-9)):
             raise ValueError(f"yaw_rate must be within +-{self.max_turn_rate:.4g} rad/s, got {yaw_rate!r}")
-        self.state = self.robot.initial_state(_as_pose(pose), self.speed, w)
+        self.state = self.robot.initial_state(as_pose(pose), self.speed, w)
         self._cs[:] = 0.0
         self._filt[0] = w
         self.time = 0.0
@@ -260,7 +260,7 @@ class LaggedKinematicCar:
         self._s = np.zeros(4)
 
     def reset(self, pose, yaw_rate=0.0):
-        p = _as_pose(pose)
+        p = as_pose(pose)
         self._s = np.array([p[0], p[1], p[2], float(yaw_rate)])
 
     def pose(self):
@@ -367,10 +367,10 @@ def simulate_full(speed_mps, friction, w_max, lag_s, sequence, duration_s=6.0, *
 
     Returns an array (n, 11): time, the 8 states, w (reference), w_c.
     """
-    v = _real("speed_mps", speed_mps, positive=True)
+    v = real("speed_mps", speed_mps, positive=True)
     mu = check_friction(friction)
     robot = SlippingRobot(params, mu)
-    g = _gain_vector(params, mu, gains, control_period)
+    g = gain_vector(params, mu, gains, control_period)
     cs = np.zeros(18)
     x = robot.initial_state((0.0, 0.0, 0.0), v)
     filt = np.zeros(1)
@@ -378,7 +378,7 @@ def simulate_full(speed_mps, friction, w_max, lag_s, sequence, duration_s=6.0, *
     times = [c[0] for c in sequence] + [duration_s]
     rows = []
     k0 = 0
-    for j, (t0, wc) in enumerate(sequence):
+    for j, (_t0, wc) in enumerate(sequence):
         k1 = min(n_total, int(round(times[j + 1] / control_period)))
         n = k1 - k0
         if n <= 0:
@@ -437,15 +437,15 @@ def identify(speed_mps, friction, *, fractions=FRACTION_CANDIDATES, lags=LAG_CAN
     tolerance : float
         Acceptance: largest yaw-rate error <= tolerance * w_max and speed error <= tolerance * v.
     """
-    v = _real("speed_mps", speed_mps, positive=True)
+    v = real("speed_mps", speed_mps, positive=True)
     mu = check_friction(friction)
-    safety = _real("safety", safety, positive=True)
+    safety = real("safety", safety, positive=True)
     if safety < 1.0:
         raise ValueError(f"safety must be >= 1, got {safety}")
-    fractions = [_real("fraction", f, positive=True) for f in fractions]
+    fractions = [real("fraction", f, positive=True) for f in fractions]
     if not fractions or any(f > 1.0 for f in fractions):
         raise ValueError(f"fractions must be a non-empty list of numbers in (0, 1], got {fractions!r}")
-    lags = [_real("lag_s", lag, positive=True) for lag in lags]
+    lags = [real("lag_s", lag, positive=True) for lag in lags]
     if not lags:
         raise ValueError("lags must be a non-empty list of time constants (s)")
     w_eq = v / min_turn_radius_formula(v, mu, params)
@@ -536,7 +536,7 @@ def reduced_model(speed_mps, friction, *, cache=True) -> ReducedModel:
     """:func:`identify` with the dissertation's robot and gains, cached in memory and on disk
     (``$HJREACH_CACHE_DIR/reduced`` or ``~/.cache/hjreach/reduced``; a few seconds to
     recompute).  The cache key holds the module's identification settings."""
-    v = _real("speed_mps", speed_mps, positive=True)
+    v = real("speed_mps", speed_mps, positive=True)
     mu = check_friction(friction)
     key = (f"v{v:.6g}-mu{mu:.6g}-s{_SAFETY:g}-t{_TOLERANCE:g}-L{'_'.join(map(str, LAG_CANDIDATES_S))}"
            f"-F{'_'.join(map(str, FRACTION_CANDIDATES))}-r1")
