@@ -144,7 +144,7 @@ def test_cli_solve_plot_mesh_validate(solved, tmp_path, capsys):
     capsys.readouterr()
     assert main(["validate", str(solved), "--samples", "6", "--json", "--quiet"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert rep["game"] == "holonomic-pair"
+    assert rep["game"] == "holonomic-pair" and rep["play"]["policy"] == "time-dependent"
     assert rep["inside"]["samples"] == rep["outside"]["samples"] == 6
     assert rep["inside"]["agree"] == 6 and rep["outside"]["agree"] == 6
     # a captured run takes the closing time (|x| - l) / (vp - ve)

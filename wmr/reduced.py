@@ -90,12 +90,7 @@ import numpy as np
 from numba import njit
 
 from .equivalent import min_turn_radius_formula
-from .esc import (
-    MODE_TRACK,
-    ESCGains,
-    control_step,
-    gain_vector,
-)
+from .esc import MODE_TRACK, ESCGains, control_step, gain_vector
 from .model import SlippingRobot, advance, as_pose
 from .shared import ESC_GAIN_KW as _GKW
 from .shared import ESC_STATE_T1P as _T1P
