@@ -375,16 +375,35 @@ def _leftovers(folder):
     return [p.name for p in Path(folder).rglob("*") if p.name.startswith(".") or p.suffix == ".tmp"]
 
 
-@pytest.mark.parametrize("sig,delay,status", [(signal.SIGINT, 0.3, 130), (signal.SIGINT, 0.6, 130),
-                                              (signal.SIGTERM, 2.0, 143)])
-def test_signal_during_run_leaves_the_earlier_run_intact(tmp_path, sig, delay, status):
+def _loaded(pid, name):
+    try:
+        with open(f"/proc/{pid}/maps") as fh:
+            return name in fh.read()
+    except OSError:
+        return False
+
+
+def _staging(out):
+    return any(p.name.startswith(".hjreach-run-") for p in Path(out).iterdir())
+
+
+# When to signal: as soon as numba's compiled helpers are mapped (the heavy imports are under way:
+# the window where an import guard may swallow the KeyboardInterrupt), or once the run has made its
+# staging folder (solving).  Waiting for these instead of a fixed delay keeps the signal out of the
+# interpreter's own start-up, where no program can catch it, on a slow machine.
+@pytest.mark.parametrize("sig,moment,status", [(signal.SIGINT, "imports", 130), (signal.SIGINT, "staging", 130),
+                                               (signal.SIGTERM, "imports", 143), (signal.SIGTERM, "staging", 143)])
+def test_signal_during_run_leaves_the_earlier_run_intact(tmp_path, sig, moment, status):
     out = tmp_path / "out"
     out.mkdir()
     (out / "hjreach-run.json").write_text('{"files": ["result.npz", "validation.json"]}')
     (out / "result.npz").write_bytes(b"old")
     (out / "validation.json").write_text("{}")
     proc = _start_run(out)
-    time.sleep(delay)
+    ready = (lambda: _loaded(proc.pid, "numba")) if moment == "imports" else (lambda: _staging(out))
+    t0 = time.monotonic()
+    while proc.poll() is None and not ready() and time.monotonic() - t0 < 300:
+        time.sleep(0.005)
     proc.send_signal(sig)
     try:
         _, err = proc.communicate(timeout=120)
