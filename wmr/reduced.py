@@ -373,7 +373,7 @@ def simulate_full(speed_mps, friction, w_max, lag_s, sequence, duration_s=6.0, *
     times = [c[0] for c in sequence] + [duration_s]
     rows = []
     k0 = 0
-    for j, (t0, wc) in enumerate(sequence):
+    for j, (_t0, wc) in enumerate(sequence):
         k1 = min(n_total, int(round(times[j + 1] / control_period)))
         n = k1 - k0
         if n <= 0:
