@@ -270,8 +270,8 @@ def build_case(base: dict, values: dict):
         scenario = scenario.replace(**overrides)
     pursuer = dict(base["pursuer"]) if base.get("pursuer") else {}
     for key in PURSUER_AXES:
-        if key in values:
-            pursuer[key] = values[key]
+        if key in values and key not in names:  # a game whose own parameters are the robot's
+            pursuer[key] = values[key]         # speed and friction (slip-aware) takes them as such
     model = None
     if pursuer:
         missing = sorted({"speed_mps", "friction"} - set(pursuer))
