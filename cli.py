@@ -290,15 +290,22 @@ def _clean(obj):
 
 # --------------------------------------------------------------------------- solve
 
+#: Game parameters that are the slipping robot itself: set by ``--pursuer-speed V --friction MU``
+#: (through :func:`games.pursuers.with_slipping_pursuer`), not by options of their own.
+ROBOT_PARAMETERS = ("speed_mps", "friction")
+
+
 def _game_parameters() -> dict:
-    """Every registered game's parameters by name: ``{name: [(game, Parameter), ...]}``."""
+    """Every registered game's parameters by name: ``{name: [(game, Parameter), ...]}``, less
+    :data:`ROBOT_PARAMETERS`."""
     from games.base import GAMES, load_plugins
 
     load_plugins()
     out = {}
     for game, cls in GAMES.items():
         for par in cls.PARAMETERS:
-            out.setdefault(par.name, []).append((game, par))
+            if par.name not in ROBOT_PARAMETERS:
+                out.setdefault(par.name, []).append((game, par))
     return out
 
 
@@ -373,9 +380,9 @@ def _add_solve(subparsers):
         "solve", help="compute the reach set of a preset, a game or a scenario file",
         description="Compute the backward reachable tube (or set) of a preset, of a game with "
                     f"its default problem, or of a TOML scenario file. Presets: {', '.join(PRESETS)}. "
-                    f"Games: {', '.join(GAMES)}. Options override the preset or file. Slip-aware games "
-                    "(the slipping robot's reduced model as the pursuer, by --pursuer-speed V --friction MU): "
-                    "two-cars-slip (x, y, psi, w), homicidal-chauffeur-slip (x, y, w).")
+                    f"Games: {', '.join(GAMES)}. Options override the preset or file. --pursuer-speed V "
+                    "--friction MU put the slipping robot behind the pursuer (its equivalent kinematic car, or, for a slip-aware game, its "
+                    "reduced model).")
     p.add_argument("name", nargs="?", help="preset or game name (see `hjreach presets`)")
     p.add_argument("--scenario", metavar="FILE.toml", help="a whole problem in a TOML file "
                    f"(format: the example {EXAMPLE})")
@@ -485,90 +492,8 @@ def scenario_from_args(args):
     return scenario, model, cfl
 
 
-def _cmd_solve_slip(args) -> int:
-    """``solve two-cars-slip|homicidal-chauffeur-slip --pursuer-speed V --friction MU``."""
-    import hjreach
-    from games.slip_pipeline import SLIP_GAMES, make_slip_game
-    from games.slip_validate import default_grid, solve_slip_aware
-
-    d = SLIP_GAMES[args.name]
-    if args.scenario is not None:
-        raise UsageError(f"--scenario does not apply to {args.name}")
-    if args.pursuer_speed is None or args.friction is None:
-        raise UsageError(f"{args.name} needs --pursuer-speed V and --friction MU (the slipping robot)")
-    for dest in ("v1", "R", "R1", "w1_max", "w2_max", "frame"):
-        if getattr(args, dest, None) is not None:
-            raise UsageError(f"--{dest.replace('_', '-')} does not apply to {args.name} (the pursuer is the "
-                             "slipping robot: give --pursuer-speed and --friction; the evader: --v2, --R2, --l)")
-    if getattr(args, "mode", None) == "brs":
-        raise UsageError(f"{args.name} is solved as a tube (--tube)")
-    out = check_output_path(args.out, ".npz")
-    n = 4 if args.name == "two-cars-slip" else 3
-    shape = d["shape"] if args.grid is None else (tuple(args.grid) * n if len(args.grid) == 1 else tuple(args.grid))
-    if len(shape) != n:
-        raise UsageError(f"--grid needs {n} numbers for {args.name} (the last is the yaw-rate axis), got {shape}")
-    if shape[-1] % 2 == 0:
-        raise UsageError(f"--grid: the yaw-rate axis needs an odd number of points (w = 0 a node), got {shape[-1]}")
-    lo, hi = d["lo"], d["hi"]
-    if args.domain is not None:
-        lo, hi = args.domain
-        if len(lo) not in (n - 1, n):
-            raise UsageError(f"--domain needs {n - 1} axes for {args.name} (the yaw-rate axis is "
-                             "[-w_max, w_max]), got {len(lo)}")
-    horizon = d["horizon"] if args.horizon is None else args.horizon
-    try:
-        game = make_slip_game(args.name, args.pursuer_speed, args.friction, v2=args.v2, R2=args.R2, l=args.l)
-    except ValueError as exc:
-        raise UsageError(str(exc)) from None
-    kw = {}
-    if args.scheme is not None:
-        kw["scheme"] = args.scheme
-    if args.rk is not None:
-        kw["time_integrator"] = f"rk{args.rk}"
-    if args.cfl is not None:
-        kw["cfl"] = args.cfl
-    if args.float32:
-        kw["dtype"] = "float32"
-    settings = hjreach.SolverSettings(**kw)
-    grid = default_grid(game, shape, lo, hi)
-    grid.check_memory(settings.dtype)
-    if args.times is not None:
-        bad = [t for t in args.times if not 0 < t <= horizon]
-        if bad:
-            raise UsageError(f"--times must lie in (0, horizon={horizon:g}], got {bad}")
-    progress, close = _progress_bar(args.quiet)
-    try:
-        result = solve_slip_aware(game, grid, horizon, settings=settings, times=args.times,
-                                  keep="all" if args.times else "last", progress=progress)
-    finally:
-        close()
-    result.metadata["reduced_model"] = {k: v for k, v in game.reduced_model().to_dict().items() if k != "observed"}
-    path = result.save(out)
-    meta = result.metadata
-    summary = {"game": args.name, "parameters": meta["parameters"], "grid": list(grid.shape), "lo": list(grid.lo),
-               "hi": list(grid.hi), "horizon_s": horizon, "mode": "brt", "scheme": settings.scheme,
-               "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
-               "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
-               "volume": result.volume(), "boundary_touch": meta.get("boundary_touch"), "out": str(path)}
-    if args.json:
-        _print_json(summary)
-        return 0
-    params = ", ".join(f"{k}={_fmt(v)}" for k, v in meta["parameters"].items())
-    print(f"{args.name} ({params})")
-    print(f"  grid {'x'.join(map(str, grid.shape))}, tube to {horizon:g} s, {settings.scheme} + "
-          f"{settings.time_integrator}: {meta['steps']} steps in {meta['wall_time_s']:.2f} s "
-          f"(compile {meta['compile_time_s']:.2f} s)")
-    print(f"  volume of the set: {summary['volume']:.6g}")
-    print(f"  wrote {path}")
-    return 0
-
-
 def _cmd_solve(args) -> int:
     from games.scenario import run_scenario
-    from games.slip_pipeline import SLIP_GAMES
-
-    if args.name in SLIP_GAMES:
-        return _cmd_solve_slip(args)
     from hjreach.measures import DomainClippingWarning
 
     scenario, model, cfl = scenario_from_args(args)

@@ -36,6 +36,10 @@ Class data:
 ``named_starts`` (tuple of :class:`NamedStart`)
     Starting states named in the dissertation, with the dissertation's parameters and
     reported outcome; validation runs them.
+``slip_aware_game`` (str or None)
+    The registered game that replaces this game's kinematic pursuer by the slipping robot's
+    reduced model (yaw rate as a state, slip as a disturbance), when there is one; ``hjreach run``
+    then also computes that set.  Default None: no slip-aware counterpart.
 ``presets`` (tuple of dict, optional)
     Presets that come with the game: keyword arguments of :class:`games.scenario.Scenario`
     (without ``game``), plus an optional ``friction`` (of the slipping robot behind the
@@ -221,6 +225,7 @@ class Game(Dynamics):
     default_preset: str = None
     named_starts: tuple = ()
     presets: tuple = ()
+    slip_aware_game: str = None
 
     def __init_subclass__(cls, register_game: bool = True, **kwargs):
         super().__init_subclass__(**kwargs)

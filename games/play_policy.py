@@ -77,8 +77,17 @@ def fix_command(result, path=None) -> str:
     parts = ["hjreach solve", str(name), "--grid", ",".join(map(str, grid.shape)),
              "--domain=" + ",".join(f"{_fmt(float(a))}:{_fmt(float(b))}" for a, b in zip(grid.lo, grid.hi)),
              "--horizon", _fmt(horizon)]
-    for key, value in (meta.get("parameters") or {}).items():
-        parts += [f"--{key.replace('_', '-')}", _fmt(value)]
+    params = dict(meta.get("parameters") or {})
+    skip = set()
+    if params.get("speed_mps") is not None and params.get("friction") is not None:
+        # a game built from the slipping robot itself: the robot's options give the same pursuer
+        from .base import get_game
+
+        parts += ["--pursuer-speed", _fmt(params["speed_mps"]), "--friction", _fmt(params["friction"])]
+        skip = {"speed_mps", "friction", *get_game(str(meta.get("game"))).pursuer_parameters()}
+    for key, value in params.items():
+        if key not in skip:
+            parts += [f"--{key.replace('_', '-')}", _fmt(value)]
     parts += ["--times", ",".join(_fmt(t) for t in suggested_times(horizon))]
     parts += ["--out", str(path) if path is not None else "RESULT.npz"]
     return " ".join(parts)

@@ -50,6 +50,9 @@ def slipping_pursuer_overrides(game: str, speed_mps, friction, method: str = "fo
     from wmr.equivalent import equivalent_pursuer
 
     cls = get_game(game)
+    hook = getattr(cls, "slipping_robot_overrides", None)
+    if hook is not None:                 # a game that models the robot itself (e.g. slip-aware games)
+        return hook(speed_mps, friction, method)
     v = number("pursuer speed", speed_mps, positive=True)
     mu = number("friction", friction, positive=True)
     try:

@@ -99,8 +99,9 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
     log : callable(str), optional
         Called with a line at each stage.
     slip_aware : bool
-        Also compute and validate the slip-aware set (:mod:`games.slip_pipeline`; two cars with the
-        slipping robot behind the pursuer only): ``slip-aware.npz`` and ``sets.png``.
+        Also compute and validate the slip-aware set (:mod:`games.slip_pipeline`; only for a game
+        that names a :attr:`~games.base.Game.slip_aware_game` and with the slipping robot behind
+        the pursuer): ``slip-aware.npz`` and ``sets.png``.
     slip_shape : tuple of 4 ints, optional
         Its grid (default :data:`games.slip_pipeline.SLIP_SHAPE`).
     slip_pursuers : sequence of str, optional
@@ -205,11 +206,12 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
     sets = {"kinematic-equivalent": {"result_file": files["result"],
                                      "pursuers": {k: r.to_dict() for k, r in reports.items()}}}
     slip = None
-    if slip_aware and pursuer_model is not None and scenario.game == "two-cars":
+    counterpart = type(game).slip_aware_game
+    if slip_aware and pursuer_model is not None and counterpart is not None:
         from .slip_pipeline import SLIP_PURSUERS_RUN, run_slip_aware
 
         t0 = time.perf_counter()
-        slip = run_slip_aware(out, kin_result=result, speed_mps=pursuer_model["speed_mps"],
+        slip = run_slip_aware(out, game_name=counterpart, kin_result=result, speed_mps=pursuer_model["speed_mps"],
                               friction=pursuer_model["friction"], v2=game.evader_speed,
                               R2=game.evader_speed / game.evader_turn_rate, l=game.capture_radius,
                               lo=scenario.lo, hi=scenario.hi, horizon=T, shape=slip_shape, settings=settings,
@@ -223,7 +225,8 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
         say(f"kinematic-equivalent set volume {volume:.4g}, slip-aware set (w = 0) {slip['slice_volume']:.4g}, "
             f"ratio {slip['ratio']:.3f}")
     elif slip_aware:
-        say("slip-aware set skipped: it needs the two-cars game with the slipping robot behind the pursuer")
+        say(f"slip-aware set skipped: it needs a game with a slip-aware counterpart (game {scenario.game} "
+            f"has {counterpart or 'none'}) and the slipping robot behind the pursuer")
     validation = {"result_file": files["result"], "sets": sets}
     vpath = out / "validation.json"
     data = json.dumps(validation, indent=2, default=_json_default).encode("utf-8")

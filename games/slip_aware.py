@@ -43,14 +43,41 @@ left is ``-x``, so its lateral slip ``eta`` moves the evader's relative position
     H = p_x (w y - k_eta w) + p_y (-w x - v1) - p_w w / T_lag - (w1_max / T_lag) |p_w|
         + v2 |(p_x, p_y)| + D_eta |p_x| + D_v |p_y| + D_w |p_x y - p_y x|
 
-Both targets are the capture cylinder ``sqrt(x^2 + y^2) - l`` over all other axes.  The ``w`` axis
-spans ``[-w1_max, w1_max]``: on its ends ``wdot`` points inwards for every control, so no
-information enters from outside and the solver's extrapolating ghost cells are harmless.
+Both targets are the capture cylinder ``sqrt(x^2 + y^2) - l`` over all other axes.
+
+The solver's state axis: ``z = w / w1_max``
+-------------------------------------------
+The last state axis is the yaw rate *as a fraction of its bound*, ``z = w / w1_max`` in ``[-1, 1]``
+(unit ``w1_max``), so that a preset, a scenario file and the contract tests can give a fixed grid
+while ``w1_max`` is identified from the robot.  With ``u = w_c / w1_max`` in ``[-1, 1]`` the last
+equation reads ``zdot = (u - z) / T_lag``; everywhere else ``w = w1_max z``.  The Hamiltonians
+above become (``p_z = w1_max p_w``) ``... - p_z z / T_lag - |p_z| / T_lag ...`` and the last
+dissipation bound ``a_z = (|z| + 1) / T_lag``.  A node of the ``z`` grid is the node ``w1_max z``
+of the former ``w`` grid and the CFL step (``a_z / dz = a_w / dw``) is the same, so the sets are
+those of the unscaled game up to round-off.  On the ends of the axis ``zdot`` points inwards for
+every control, so no information enters from outside and the solver's extrapolating ghost cells
+are harmless.  :meth:`to_game` takes the yaw rate in rad/s and :meth:`yaw_rate` gives it back.
+
+The game contract (:mod:`games.base`) asks ``H(x, p) = p . f(x, u*_P, u*_E)``: the evader's
+control is therefore ``(u2, a_w, a_eta, a_v)``, its turn fraction (two cars) or heading (the
+Homicidal Chauffeur) followed by the disturbances as fractions of their bounds
+(``e_w = D_w a_w``, ``d_eta = D_eta a_eta``, ``d_v = D_v a_v``).  The validation's look-ahead play
+(:mod:`games.slip_validate`) uses :meth:`play_samples`, the nominal controls without disturbance.
+
+Parameters
+----------
+The games are built from the slipping robot: ``speed_mps`` and ``friction`` (defaults 2 m/s on
+0.3) identify the reduced model (:func:`wmr.reduced.reduced_model`, cached) the first time a
+number of it is needed, not on construction (presets are registered on import).  Alternatively
+all seven numbers ``v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed`` are given (as result
+metadata rebuilds the game); then ``speed_mps`` and ``friction`` only record where they came
+from.  ``--pursuer-speed V --friction MU`` reaches the games through
+:meth:`SlipAwareTwoCars.slipping_robot_overrides`.
 
 Dissipation bounds (``|dH/dp_i|`` over all inputs, independent of the costate), two cars::
 
     a_x = |w y + v2 cos psi - v1| + D_v + D_w |y|,   a_y = |-w x + v2 sin psi + k_eta w| + D_eta + D_w |x|
-    a_psi = |w| + w2_max + D_w,                      a_w = (|w| + w1_max) / T_lag
+    a_psi = |w| + w2_max + D_w,                      a_w = (|w| + w1_max) / T_lag  (a_z = a_w / w1_max)
 
 Modelling assumptions: see :mod:`wmr.reduced` (the disturbance bounds are observed maxima over
 identification manoeuvres times a safety factor, not proofs).  The pursuer's speed is fixed.
@@ -69,37 +96,38 @@ grows without limit (see ``bench/slip_aware.py``).  No new typo found in chapter
 """
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 from numba import njit
 
-from hjreach import Dynamics
-from hjreach import targets as _targets
-from hjreach.errors import number
+from hjreach.errors import InputError, number
 
 from . import _checks
+from .base import Game, Parameter, check_role
 
 __all__ = ["SlipAwareTwoCars", "SlipAwareHomicidalChauffeur", "cars_hamiltonian", "cars_partial_bounds",
-           "hc_hamiltonian", "hc_partial_bounds", "default_w_shape"]
+           "hc_hamiltonian", "hc_partial_bounds", "default_w_shape", "MODEL_NUMBERS"]
 
-# params (two cars) = [v1, v2, w1_max, w2_max, lag, k_eta, D_w, D_eta, D_v, l]
+# params (two cars) = [v1, v2, w1_max, w2_max, lag, k_eta, D_w, D_eta, D_v, l]; x[3] = z = w / w1_max
 _V1, _V2, _W1, _W2, _LAG, _KETA, _DW, _DETA, _DV, _L = range(10)
 
 
 @njit(cache=True)
 def cars_hamiltonian(x, p, params):
-    """Slip-aware two cars in the pursuer's frame (module docstring)."""
+    """Slip-aware two cars in the pursuer's frame, yaw-rate axis ``z = w / w1_max`` (module docstring)."""
     v1 = params[0]
     v2 = params[1]
     lag = params[4]
     k = params[5]
-    w = x[3]
+    z = x[3]
+    w = params[2] * z
     c = math.cos(x[2])
     s = math.sin(x[2])
     sigma = p[0] * x[1] - p[1] * x[0] - p[2]
     return (p[0] * (w * x[1] + v2 * c - v1) + p[1] * (-w * x[0] + v2 * s + k * w) - p[2] * w
-            - p[3] * w / lag - params[2] / lag * abs(p[3]) + params[3] * abs(p[2])
+            - p[3] * z / lag - abs(p[3]) / lag + params[3] * abs(p[2])
             + params[8] * abs(p[0]) + params[7] * abs(p[1]) + params[6] * abs(sigma))
 
 
@@ -110,25 +138,27 @@ def cars_partial_bounds(x, p_lo, p_hi, params):
     lag = params[4]
     k = params[5]
     dw = params[6]
-    w = x[3]
+    z = x[3]
+    w = params[2] * z
     return (abs(w * x[1] + v2 * math.cos(x[2]) - v1) + params[8] + dw * abs(x[1]),
             abs(-w * x[0] + v2 * math.sin(x[2]) + k * w) + params[7] + dw * abs(x[0]),
             abs(w) + params[3] + dw,
-            (abs(w) + params[2]) / lag)
+            (abs(z) + 1.0) / lag)
 
 
-# params (HC) = [v1, v2, w1_max, lag, k_eta, D_w, D_eta, D_v, l]
+# params (HC) = [v1, v2, w1_max, lag, k_eta, D_w, D_eta, D_v, l]; x[2] = z = w / w1_max
 
 
 @njit(cache=True)
 def hc_hamiltonian(x, p, params):
-    """Slip-aware Homicidal Chauffeur (module docstring)."""
+    """Slip-aware Homicidal Chauffeur, yaw-rate axis ``z = w / w1_max`` (module docstring)."""
     v1 = params[0]
     lag = params[3]
     k = params[4]
-    w = x[2]
-    return (p[0] * (w * x[1] - k * w) + p[1] * (-w * x[0] - v1) - p[2] * w / lag
-            - params[2] / lag * abs(p[2]) + params[1] * math.sqrt(p[0] * p[0] + p[1] * p[1])
+    z = x[2]
+    w = params[2] * z
+    return (p[0] * (w * x[1] - k * w) + p[1] * (-w * x[0] - v1) - p[2] * z / lag
+            - abs(p[2]) / lag + params[1] * math.sqrt(p[0] * p[0] + p[1] * p[1])
             + params[6] * abs(p[0]) + params[7] * abs(p[1]) + params[5] * abs(p[0] * x[1] - p[1] * x[0]))
 
 
@@ -139,26 +169,40 @@ def hc_partial_bounds(x, p_lo, p_hi, params):
     lag = params[3]
     k = params[4]
     dw = params[5]
-    w = x[2]
+    z = x[2]
+    w = params[2] * z
     return (abs(w * x[1] - k * w) + v2 + params[6] + dw * abs(x[1]),
             abs(w * x[0] + v1) + v2 + params[7] + dw * abs(x[0]),
-            (abs(w) + params[2]) / lag)
+            (abs(z) + 1.0) / lag)
 
 
 def default_w_shape(n=None):
-    """Points on the ``w`` axis (odd, so that ``w = 0`` is a node)."""
+    """Points on the yaw-rate axis (odd, so that ``w = 0`` is a node)."""
     n = 13 if n is None else int(n)
     if n < 5 or n % 2 == 0:
         raise ValueError(f"the w axis needs an odd number of points >= 5 (w = 0 a node), got {n}")
     return n
 
 
-def _model_args(d):
-    """Checked reduced-model numbers (dict with lag_s, k_eta, d_omega, d_eta, d_speed)."""
-    return (number("lag_s", d["lag_s"], positive=True), number("k_eta", d["k_eta"]),
-            number("d_omega", d["d_omega"], nonnegative=True),
-            number("d_eta", d["d_eta"], nonnegative=True),
-            number("d_speed", d["d_speed"], nonnegative=True))
+#: The reduced-model numbers a slip-aware game is built from (all given, or all identified).
+MODEL_NUMBERS = ("v1", "w1_max", "lag_s", "k_eta", "d_omega", "d_eta", "d_speed")
+
+#: Parameters of the pursuer (the slipping robot and its reduced model), shared by both games.
+_PURSUER_PARAMETERS = (
+    Parameter("speed_mps", "speed of the slipping robot", "m/s", 2.0, minimum=0.0, player="pursuer"),
+    Parameter("friction", "friction coefficient of the slipping robot", "", 0.3, minimum=0.0, player="pursuer"),
+    Parameter("v1", "pursuer speed (default: identified with the rest of the reduced model)", "m/s",
+              minimum=0.0, player="pursuer"),
+    Parameter("w1_max", "commanded yaw-rate bound (default: identified)", "rad/s", minimum=0.0, player="pursuer"),
+    Parameter("lag_s", "yaw-rate prefilter lag (default: identified)", "s", minimum=0.0, player="pursuer"),
+    Parameter("k_eta", "nominal lateral slip per yaw rate (default: identified)", "m", player="pursuer"),
+    Parameter("d_omega", "yaw-rate disturbance bound (default: identified)", "rad/s", minimum=0.0,
+              inclusive=True, player="pursuer"),
+    Parameter("d_eta", "lateral-slip disturbance bound (default: identified)", "m/s", minimum=0.0,
+              inclusive=True, player="pursuer"),
+    Parameter("d_speed", "speed disturbance bound (default: identified)", "m/s", minimum=0.0,
+              inclusive=True, player="pursuer"),
+)
 
 
 def _rot_to_body(pursuer_pose, evader_pose):
@@ -169,80 +213,170 @@ def _rot_to_body(pursuer_pose, evader_pose):
     return dx * c + dy * s, -dx * s + dy * c
 
 
-class _SlipAwareBase(Dynamics):
-    """Shared parts: reduced-model numbers, robot provenance, pursuer samples."""
+def _signs(n):
+    """The corners of ``[-1, 1]^n`` (rows)."""
+    return np.array(list(itertools.product((-1.0, 1.0), repeat=n)))
+
+
+class _SlipAwareBase(Game, register_game=False):
+    """Shared parts: reduced-model numbers (given or identified lazily), provenance, samples."""
 
     bounds_depend_on_p = False
-    #: The game's pursuer control samples (fractions of w1_max) for look-ahead play.
+    #: The pursuer's control samples (fractions of w1_max).
     _PURSUER_SAMPLES = np.array([[-1.0], [0.0], [1.0]])
 
-    def _set_model(self, v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, robot):
-        self.v1 = number("v1", v1, positive=True)
-        self.w1_max = number("w1_max", w1_max, positive=True)
-        self.lag_s, self.k_eta, self.d_omega, self.d_eta, self.d_speed = _model_args(
-            dict(lag_s=lag_s, k_eta=k_eta, d_omega=d_omega, d_eta=d_eta, d_speed=d_speed))
-        self.robot = dict(robot) if robot else None
+    def _set_model(self, numbers, speed_mps, friction, robot):
+        robot = dict(robot) if robot else {}
+        speed_mps = robot.get("speed_mps") if speed_mps is None else speed_mps
+        friction = robot.get("friction") if friction is None else friction
+        cls = type(self)
+        given = {k: v for k, v in numbers.items() if v is not None}
+        checked = {k: cls.check(k, v) for k, v in given.items()}
+        if given and len(given) != len(MODEL_NUMBERS):
+            missing = [k for k in MODEL_NUMBERS if k not in given]
+            raise InputError(f"game {cls.name}: give all of the reduced model's numbers ({', '.join(MODEL_NUMBERS)}) "
+                             f"or none (identified from speed_mps and friction); missing {', '.join(missing)}")
+        self.speed_mps = None if speed_mps is None else cls.check("speed_mps", speed_mps)
+        self.friction = None if friction is None else cls.check("friction", friction)
+        if not checked and (self.speed_mps is None or self.friction is None):
+            raise InputError(f"game {cls.name} needs the slipping robot's speed_mps and friction "
+                             "(or all of the reduced model's numbers)")
+        self._numbers = checked or None
+        self._identified = None
+        self._params = None
+        self._robot_extra = {k: robot[k] for k in ("fraction", "equivalent_turn_rate_radps") if k in robot}
+
+    def _model(self) -> dict:
+        if self._numbers is None:
+            from wmr.reduced import reduced_model
+
+            m = reduced_model(self.speed_mps, self.friction)
+            self._identified = m
+            self._numbers = dict(v1=m.speed_mps, w1_max=m.w_max_radps, lag_s=m.lag_s, k_eta=m.k_eta_m,
+                                 d_omega=m.d_omega_radps, d_eta=m.d_eta_mps, d_speed=m.d_speed_mps)
+            self._robot_extra = dict(fraction=m.fraction, equivalent_turn_rate_radps=m.equivalent_turn_rate_radps)
+        return self._numbers
+
+    v1 = property(lambda self: self._model()["v1"], doc="Pursuer speed (m/s).")
+    w1_max = property(lambda self: self._model()["w1_max"], doc="Commanded yaw-rate bound (rad/s).")
+    lag_s = property(lambda self: self._model()["lag_s"], doc="Prefilter lag (s).")
+    k_eta = property(lambda self: self._model()["k_eta"], doc="Nominal lateral slip per yaw rate (m).")
+    d_omega = property(lambda self: self._model()["d_omega"], doc="Yaw-rate disturbance bound (rad/s).")
+    d_eta = property(lambda self: self._model()["d_eta"], doc="Lateral-slip disturbance bound (m/s).")
+    d_speed = property(lambda self: self._model()["d_speed"], doc="Speed disturbance bound (m/s).")
+
+    @property
+    def params(self) -> np.ndarray:
+        """The kernels' parameter vector (identifies the reduced model on first use)."""
+        if self._params is None:
+            self._params = np.ascontiguousarray(np.asarray(self._row(), dtype=np.float64))
+        return self._params
+
+    @property
+    def robot(self):
+        """Provenance of the reduced model (``speed_mps``, ``friction``, ...) or None."""
+        if self.friction is None:
+            return None
+        return dict(speed_mps=self.speed_mps, friction=self.friction, **self._robot_extra)
 
     def _model_parameters(self):
-        d = dict(v1=self.v1, w1_max=self.w1_max, lag_s=self.lag_s, k_eta=self.k_eta, d_omega=self.d_omega,
-                 d_eta=self.d_eta, d_speed=self.d_speed)
-        if self.robot:
-            d["speed_mps"] = self.robot.get("speed_mps")
-            d["friction"] = self.robot.get("friction")
-        return d
+        d = dict(self._model())
+        d["speed_mps"] = self.speed_mps
+        d["friction"] = self.friction
+        return {k: v for k, v in d.items() if v is not None}
+
+    # ------------------------------------------------------------------ players and capture
+    pursuer_speed = property(lambda self: self.v1, doc="Pursuer speed v1 (m/s).")
+    evader_speed = property(lambda self: self.v2, doc="Evader speed v2 (m/s).")
+    capture_radius = property(lambda self: self.l, doc="Capture radius l (m).")
 
     @property
     def pursuer_turn_rate(self) -> float:
         return self.w1_max
 
-    @property
-    def capture_radius(self) -> float:
-        return self.l
+    @classmethod
+    def pursuer_overrides(cls, speed, turn_rate) -> dict:
+        """``v1`` and ``w1_max`` (the rest of the reduced model's numbers must be given too)."""
+        return {"v1": speed, "w1_max": turn_rate}
 
-    def capture_distance(self, states) -> np.ndarray:
-        """``hypot(x, y) - l`` (m), ``<= 0`` captured."""
-        s = np.asarray(states, dtype=np.float64)
-        return np.hypot(s[..., 0], s[..., 1]) - self.l
+    @classmethod
+    def slipping_robot_overrides(cls, speed_mps, friction, method="formula"):
+        """``(parameter overrides, pursuer model dict)`` for the slipping robot at ``speed_mps`` on
+        ``friction``: the reduced model is identified for it (``method`` does not apply)."""
+        from wmr.reduced import reduced_model
+
+        v = number("pursuer speed", speed_mps, positive=True)
+        mu = number("friction", friction, positive=True)
+        try:
+            m = reduced_model(v, mu)
+        except ValueError as exc:
+            raise InputError(str(exc)) from exc
+        model = dict(kind="slipping robot (reduced model: yaw-rate lag, slip as disturbance)",
+                     speed_mps=m.speed_mps, friction=m.friction, radius_m=m.speed_mps / m.w_max_radps,
+                     max_turn_rate_radps=m.w_max_radps, method="reduced model")
+        return {"speed_mps": v, "friction": mu}, model
+
+    def boundary_advice(self, horizon) -> str:
+        """What a set touching the domain's edge means here (:func:`hjreach.measures.check_boundary`)."""
+        return ("the w / w_max axis spans every admissible yaw rate and no information enters at its ends, so "
+                "touching it is expected; on a position axis the set may be clipped: enlarge the domain or "
+                "shorten the horizon")
 
     @property
     def yaw_axis(self) -> int:
         return self.ndim - 1
 
-    def target(self, grid) -> np.ndarray:
-        """Capture cylinder ``sqrt(x^2 + y^2) - l`` on ``grid`` (negative inside)."""
-        return _targets.ball(grid, (0.0, 0.0), self.l, axes=(0, 1))
-
     def yaw_domain(self):
-        """``(lo, hi)`` of the ``w`` axis."""
-        return -self.w1_max, self.w1_max
+        """``(lo, hi)`` of the solver's yaw-rate axis ``z = w / w1_max``: always ``(-1, 1)``."""
+        return -1.0, 1.0
+
+    def yaw_rate(self, state) -> np.ndarray:
+        """The yaw rate ``w`` (rad/s) of game states (last axis: the state)."""
+        return self.w1_max * np.asarray(state, dtype=np.float64)[..., self.yaw_axis]
 
     def reduced_model(self):
-        """The :class:`wmr.reduced.ReducedModel` behind the game (rebuilt from its numbers)."""
+        """The :class:`wmr.reduced.ReducedModel` behind the game."""
         from wmr.reduced import ReducedModel
 
-        if not self.robot:
+        if self.friction is None:
             raise ValueError("this game was not built from the slipping robot (no speed/friction recorded)")
-        return ReducedModel(speed_mps=self.v1, friction=float(self.robot["friction"]), w_max_radps=self.w1_max,
-                            lag_s=self.lag_s, k_eta_m=self.k_eta, d_omega_radps=self.d_omega,
-                            d_eta_mps=self.d_eta, d_speed_mps=self.d_speed,
-                            equivalent_turn_rate_radps=float(self.robot.get("equivalent_turn_rate_radps", math.nan)),
-                            fraction=float(self.robot.get("fraction", math.nan)))
+        n = self._model()
+        if self._identified is not None:
+            return self._identified
+        extra = self._robot_extra
+        return ReducedModel(speed_mps=n["v1"], friction=float(self.friction), w_max_radps=n["w1_max"],
+                            lag_s=n["lag_s"], k_eta_m=n["k_eta"], d_omega_radps=n["d_omega"],
+                            d_eta_mps=n["d_eta"], d_speed_mps=n["d_speed"],
+                            equivalent_turn_rate_radps=float(extra.get("equivalent_turn_rate_radps", math.nan)),
+                            fraction=float(extra.get("fraction", math.nan)))
 
     def control_samples(self, role: str) -> np.ndarray:
+        """Admissible controls: the pursuer's ``{-1, 0, 1}``; the evader's nominal samples
+        (:meth:`play_samples`) with every corner of the disturbance box."""
+        check_role(role)
         if role == "pursuer":
             return self._PURSUER_SAMPLES
-        if role == "evader":
-            return self._evader_samples()
-        raise ValueError(f"role must be 'pursuer' or 'evader', got {role!r}")
+        nominal = self._evader_samples()
+        corners = _signs(3)
+        return np.array([np.concatenate([u, c]) for u in nominal for c in corners])
+
+    def play_samples(self, role: str) -> np.ndarray:
+        """Controls of the validation's look-ahead play: the disturbances at 0."""
+        check_role(role)
+        if role == "pursuer":
+            return self._PURSUER_SAMPLES
+        nominal = self._evader_samples()
+        return np.concatenate([nominal, np.zeros((len(nominal), 3))], axis=1)
+
+    def _disturbance(self, u_evader):
+        u = np.asarray(u_evader, dtype=np.float64)
+        if u.shape[-1] == 1:
+            return 0.0, 0.0, 0.0
+        return self.d_omega * u[..., 1], self.d_eta * u[..., 2], self.d_speed * u[..., 3]
 
 
-def _robot_numbers(speed_mps, friction):
-    from wmr.reduced import reduced_model
-
-    m = reduced_model(speed_mps, friction)
-    robot = dict(speed_mps=m.speed_mps, friction=m.friction, fraction=m.fraction,
-                 equivalent_turn_rate_radps=m.equivalent_turn_rate_radps)
-    return m, robot
+def _from_robot(cls, speed_mps, friction, **kw):
+    return cls(speed_mps=speed_mps, friction=friction, **kw)
 
 
 class SlipAwareTwoCars(_SlipAwareBase):
@@ -250,49 +384,62 @@ class SlipAwareTwoCars(_SlipAwareBase):
 
     Parameters
     ----------
-    v1 : float
-        Pursuer speed (m/s).
-    w1_max : float
-        Bound on the commanded yaw rate (rad/s).
-    lag_s, k_eta, d_omega, d_eta, d_speed : float
-        Reduced-model numbers (:class:`wmr.reduced.ReducedModel`): prefilter lag (s), nominal
-        slip per yaw rate (m), disturbance bounds (rad/s, m/s, m/s).
+    v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed : float, optional
+        Reduced-model numbers (:class:`wmr.reduced.ReducedModel`): pursuer speed (m/s),
+        commanded yaw-rate bound (rad/s), prefilter lag (s), nominal slip per yaw rate (m),
+        disturbance bounds (rad/s, m/s, m/s).  All or none (then identified).
     v2, l : float
         Evader speed (m/s) and capture radius (m).
     w2_max, R2 : float
         Evader turn bound (rad/s) or minimum radius (m); give one.
+    speed_mps, friction : float, optional
+        The slipping robot (needed when the model numbers are not given).
     robot : dict, optional
-        Provenance (speed_mps, friction, ...) for metadata and validation.
-
-    :meth:`from_robot` identifies the numbers from the slipping robot.
+        Provenance (speed_mps, friction, ...), the older way to give them.
     """
 
     name = "two-cars-slip"
+    title = "two cars, slip-aware pursuer"
     state_names = ("x", "y", "psi", "w")
-    parameter_names = ("v1", "v2", "w1_max", "w2_max", "R2", "l", "lag_s", "k_eta", "d_omega", "d_eta",
-                       "d_speed", "speed_mps", "friction")
+    state_units = ("m", "m", "rad", "w1_max")
+    PARAMETERS = _PURSUER_PARAMETERS + (
+        Parameter("v2", "evader speed", "m/s", 2.0, minimum=0.0, player="evader"),
+        Parameter("w2_max", "evader turn-rate bound", "rad/s", minimum=0.0, inclusive=True,
+                  alternative="R2", player="evader"),
+        Parameter("R2", "evader turning radius", "m", 2.0, minimum=0.0, alternative="w2_max", player="evader"),
+        Parameter("l", "capture radius", "m", 0.48, minimum=0.0),
+    )
+    default_preset = "two-cars-slip"
+    periods = {"psi": 2 * math.pi}
+    presets = (dict(name="two-cars-slip", parameters=dict(speed_mps=2.0, friction=0.3, v2=2.0, R2=2.0, l=0.48),
+                    lo=(-1.5, -3.5, 0.0, -1.0), hi=(6.0, 3.5, 2.0 * math.pi, 1.0), shape=(35, 33, 28, 9),
+                    periodic=(False, False, True, False), horizon=3.0,
+                    description="two cars, the slipping robot's reduced model as the pursuer (x, y, psi, "
+                                "w / w_max) at 2 m/s on friction 0.3; evader of the dissertation's Fig. 6.16",
+                    friction=0.3),)
     hamiltonian = staticmethod(cars_hamiltonian)
     partial_bounds = staticmethod(cars_partial_bounds)
 
-    def __init__(self, v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, v2, l, *, w2_max=None, R2=None,
-                 robot=None):
-        self._set_model(v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, robot)
-        self.v2 = number("v2", v2, positive=True)
-        self.l = number("l", l, positive=True)
-        if (w2_max is None) == (R2 is None):
-            raise ValueError(f"give exactly one of w2_max (rad/s) or R2 (m), got w2_max={w2_max!r}, R2={R2!r}")
-        self.w2_max = (number("w2_max", w2_max, nonnegative=True) if w2_max is not None
-                       else self.v2 / number("R2", R2, positive=True))
-        super().__init__([self.v1, self.v2, self.w1_max, self.w2_max, self.lag_s, self.k_eta, self.d_omega,
-                          self.d_eta, self.d_speed, self.l])
+    def __init__(self, v1=None, w1_max=None, lag_s=None, k_eta=None, d_omega=None, d_eta=None, d_speed=None,
+                 v2=2.0, l=0.48, *, w2_max=None, R2=None, speed_mps=None, friction=None, robot=None):
+        self._set_model(dict(v1=v1, w1_max=w1_max, lag_s=lag_s, k_eta=k_eta, d_omega=d_omega, d_eta=d_eta,
+                             d_speed=d_speed), speed_mps, friction, robot)
+        self.v2 = self.check("v2", v2)
+        self.l = self.check("l", l)
+        if w2_max is not None and R2 is not None:
+            raise InputError(f"give either w2_max or R2, not both (got w2_max={w2_max!r}, R2={R2!r})")
+        if w2_max is None and R2 is None:
+            raise InputError("one of w2_max (rad/s) or R2 (m) is required")
+        self.w2_max = self.check("w2_max", w2_max) if w2_max is not None else self.v2 / self.check("R2", R2)
+
+    def _row(self):
+        return [self.v1, self.v2, self.w1_max, self.w2_max, self.lag_s, self.k_eta, self.d_omega,
+                self.d_eta, self.d_speed, self.l]
 
     @classmethod
     def from_robot(cls, speed_mps, friction, v2, l, *, w2_max=None, R2=None):
-        """The game for the slipping robot at ``speed_mps`` on ``friction`` (identified by
-        :func:`wmr.reduced.reduced_model`, cached)."""
-        m, robot = _robot_numbers(speed_mps, friction)
-        return cls(m.speed_mps, m.w_max_radps, m.lag_s, m.k_eta_m, m.d_omega_radps, m.d_eta_mps,
-                   m.d_speed_mps, v2, l, w2_max=w2_max, R2=R2, robot=robot)
+        """The game for the slipping robot at ``speed_mps`` on ``friction``."""
+        return _from_robot(cls, speed_mps, friction, v2=v2, l=l, w2_max=w2_max, R2=R2)
 
     def __repr__(self):
         return (f"SlipAwareTwoCars(v1={self.v1!r}, w1_max={self.w1_max:.4g}, lag_s={self.lag_s!r}, "
@@ -323,41 +470,47 @@ class SlipAwareTwoCars(_SlipAwareBase):
 
     # --------------------------------------------------------------- play
     def optimal_controls(self, x, p):
-        """``(u_pursuer, u_evader)``: w_c / w1_max and w2 / w2_max, bang-bang."""
+        """``(u_pursuer, u_evader)``: ``w_c / w1_max``; ``(w2 / w2_max, a_w, a_eta, a_v)``, bang-bang."""
         x = np.asarray(x, dtype=np.float64)
         p = np.asarray(p, dtype=np.float64)
-        return np.array([-np.sign(p[3])]), np.array([np.sign(p[2])])
+        sigma = p[0] * x[1] - p[1] * x[0] - p[2]
+        return np.array([-np.sign(p[3])]), np.array([np.sign(p[2]), np.sign(sigma), -np.sign(p[1]),
+                                                     -np.sign(p[0])])
 
     def dynamics(self, x, u_pursuer, u_evader, disturbance=None):
-        """Nominal ``f(x, u_P, u_E)`` (disturbances 0 unless ``disturbance = (e_w, d_eta, d_v)``).
-        Broadcasts; controls have the control on the last axis."""
+        """``f(x, u_P, u_E)`` with ``x[3] = w / w1_max``; the disturbances come from the evader's
+        control ``(u2, a_w, a_eta, a_v)`` (0 for a control of one entry) or ``disturbance =
+        (e_w, d_eta, d_v)``.  Broadcasts; controls have the control on the last axis."""
         x = np.asarray(x, dtype=np.float64)
-        wc = self.w1_max * np.asarray(u_pursuer, dtype=np.float64)[..., 0]
+        u = np.asarray(u_pursuer, dtype=np.float64)[..., 0]
         w2 = self.w2_max * np.asarray(u_evader, dtype=np.float64)[..., 0]
-        ew, de, dv = (0.0, 0.0, 0.0) if disturbance is None else disturbance
-        w = x[..., 3]
+        ew, de, dv = self._disturbance(u_evader) if disturbance is None else disturbance
+        z = x[..., 3]
+        w = self.w1_max * z
         om = w + ew
         f = (om * x[..., 1] + self.v2 * np.cos(x[..., 2]) - self.v1 - dv,
              -om * x[..., 0] + self.v2 * np.sin(x[..., 2]) + self.k_eta * w - de,
-             w2 - om, (wc - w) / self.lag_s)
+             w2 - om, (u - z) / self.lag_s)
         return np.stack(np.broadcast_arrays(*f), axis=-1)
 
     def to_game(self, pursuer_pose, evader_pose, yaw_rate=0.0):
-        """Game state from world poses and the pursuer's prefilter state ``yaw_rate``."""
+        """Game state from world poses and the pursuer's prefilter state ``yaw_rate`` (rad/s)."""
         x, y = _rot_to_body(pursuer_pose, evader_pose)
         p = np.asarray(pursuer_pose, dtype=np.float64)
         e = np.asarray(evader_pose, dtype=np.float64)
         psi = np.mod(e[..., 2] - p[..., 2], 2.0 * np.pi)
-        return np.stack(np.broadcast_arrays(x, y, psi, np.asarray(yaw_rate, dtype=np.float64)), axis=-1)
+        z = np.asarray(yaw_rate, dtype=np.float64) / self.w1_max
+        return np.stack(np.broadcast_arrays(x, y, psi, z), axis=-1)
 
     def from_game(self, state, reference_pose=(0.0, 0.0, 0.0)):
-        """World poses ``(pursuer, evader)`` and the yaw rate ``w`` for game ``state``."""
-        x, y, psi, w = (float(v) for v in np.asarray(state, dtype=np.float64).ravel()[:4])
+        """World poses ``(pursuer, evader)`` for game ``state`` (its yaw rate: :meth:`yaw_rate`)."""
+        x, y, psi = (float(v) for v in np.asarray(state, dtype=np.float64).ravel()[:3])
         o = _checks.pose("reference_pose", reference_pose)
         c, s = math.cos(o[2]), math.sin(o[2])
-        return o.copy(), np.array([o[0] + x * c - y * s, o[1] + x * s + y * c, o[2] + psi]), w
+        return o.copy(), np.array([o[0] + x * c - y * s, o[1] + x * s + y * c, o[2] + psi])
 
     def command_from_control(self, role, u, pursuer_pose, evader_pose):
+        check_role(role)
         return float(np.asarray(u).ravel()[0])
 
 
@@ -368,26 +521,39 @@ class SlipAwareHomicidalChauffeur(_SlipAwareBase):
     """
 
     name = "homicidal-chauffeur-slip"
+    title = "Homicidal Chauffeur, slip-aware pursuer"
     state_names = ("x", "y", "w")
-    parameter_names = ("v1", "v2", "w1_max", "l", "lag_s", "k_eta", "d_omega", "d_eta", "d_speed",
-                       "speed_mps", "friction")
+    state_units = ("m", "m", "w1_max")
+    PARAMETERS = _PURSUER_PARAMETERS + (
+        Parameter("v2", "evader speed", "m/s", 1.5, minimum=0.0, player="evader"),
+        Parameter("l", "capture radius", "m", 0.24, minimum=0.0),
+    )
+    default_preset = "homicidal-chauffeur-slip"
+    presets = (dict(name="homicidal-chauffeur-slip", parameters=dict(speed_mps=1.0, friction=0.3, v2=1.5, l=0.24),
+                    lo=(-0.8, -0.8, -1.0), hi=(0.8, 0.8, 1.0), shape=(81, 81, 15),
+                    periodic=(False, False, False), horizon=1.5,
+                    description="Homicidal Chauffeur, the slipping robot's reduced model as the pursuer "
+                                "(x, y, w / w_max) at 1 m/s on friction 0.3; evader of Fig. 6.15",
+                    friction=0.3),)
     hamiltonian = staticmethod(hc_hamiltonian)
     partial_bounds = staticmethod(hc_partial_bounds)
     #: Evader headings sampled for look-ahead play (rad).
     n_evader_headings = 16
 
-    def __init__(self, v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, v2, l, *, robot=None):
-        self._set_model(v1, w1_max, lag_s, k_eta, d_omega, d_eta, d_speed, robot)
-        self.v2 = number("v2", v2, positive=True)
-        self.l = number("l", l, positive=True)
-        super().__init__([self.v1, self.v2, self.w1_max, self.lag_s, self.k_eta, self.d_omega, self.d_eta,
-                          self.d_speed, self.l])
+    def __init__(self, v1=None, w1_max=None, lag_s=None, k_eta=None, d_omega=None, d_eta=None, d_speed=None,
+                 v2=1.5, l=0.24, *, speed_mps=None, friction=None, robot=None):
+        self._set_model(dict(v1=v1, w1_max=w1_max, lag_s=lag_s, k_eta=k_eta, d_omega=d_omega, d_eta=d_eta,
+                             d_speed=d_speed), speed_mps, friction, robot)
+        self.v2 = self.check("v2", v2)
+        self.l = self.check("l", l)
+
+    def _row(self):
+        return [self.v1, self.v2, self.w1_max, self.lag_s, self.k_eta, self.d_omega, self.d_eta,
+                self.d_speed, self.l]
 
     @classmethod
     def from_robot(cls, speed_mps, friction, v2, l):
-        m, robot = _robot_numbers(speed_mps, friction)
-        return cls(m.speed_mps, m.w_max_radps, m.lag_s, m.k_eta_m, m.d_omega_radps, m.d_eta_mps,
-                   m.d_speed_mps, v2, l, robot=robot)
+        return _from_robot(cls, speed_mps, friction, v2=v2, l=l)
 
     def __repr__(self):
         return (f"SlipAwareHomicidalChauffeur(v1={self.v1!r}, w1_max={self.w1_max:.4g}, "
@@ -397,6 +563,10 @@ class SlipAwareHomicidalChauffeur(_SlipAwareBase):
         d = self._model_parameters()
         d.update(v2=self.v2, l=self.l)
         return d
+
+    @property
+    def evader_turn_rate(self) -> float:
+        return math.inf
 
     @property
     def R(self) -> float:
@@ -412,31 +582,37 @@ class SlipAwareHomicidalChauffeur(_SlipAwareBase):
         return HomicidalChauffeur(self.v1, self.v2, self.v1 / self.w1_max, self.l)
 
     def optimal_controls(self, x, p):
+        """``(u_pursuer, u_evader)``: ``w_c / w1_max``; ``(heading, a_w, a_eta, a_v)``."""
+        x = np.asarray(x, dtype=np.float64)
         p = np.asarray(p, dtype=np.float64)
-        return np.array([-np.sign(p[2])]), np.array([math.atan2(p[0], p[1])])
+        return np.array([-np.sign(p[2])]), np.array([math.atan2(p[0], p[1]), np.sign(p[0] * x[1] - p[1] * x[0]),
+                                                     np.sign(p[0]), -np.sign(p[1])])
 
     def dynamics(self, x, u_pursuer, u_evader, disturbance=None):
         x = np.asarray(x, dtype=np.float64)
-        wc = self.w1_max * np.asarray(u_pursuer, dtype=np.float64)[..., 0]
+        u = np.asarray(u_pursuer, dtype=np.float64)[..., 0]
         psi = np.asarray(u_evader, dtype=np.float64)[..., 0]
-        ew, de, dv = (0.0, 0.0, 0.0) if disturbance is None else disturbance
-        w = x[..., 2]
+        ew, de, dv = self._disturbance(u_evader) if disturbance is None else disturbance
+        z = x[..., 2]
+        w = self.w1_max * z
         om = w + ew
         f = (om * x[..., 1] - self.k_eta * w + de + self.v2 * np.sin(psi),
-             -om * x[..., 0] - self.v1 - dv + self.v2 * np.cos(psi), (wc - w) / self.lag_s)
+             -om * x[..., 0] - self.v1 - dv + self.v2 * np.cos(psi), (u - z) / self.lag_s)
         return np.stack(np.broadcast_arrays(*f), axis=-1)
 
     def to_game(self, pursuer_pose, evader_pose, yaw_rate=0.0):
         bx, by = _rot_to_body(pursuer_pose, evader_pose)
         # body (forward, left) -> HC frame (+x right, +y forward)
-        return np.stack(np.broadcast_arrays(-by, bx, np.asarray(yaw_rate, dtype=np.float64)), axis=-1)
+        z = np.asarray(yaw_rate, dtype=np.float64) / self.w1_max
+        return np.stack(np.broadcast_arrays(-by, bx, z), axis=-1)
 
     def from_game(self, state, reference_pose=(0.0, 0.0, 0.0)):
-        x, y, w = (float(v) for v in np.asarray(state, dtype=np.float64).ravel()[:3])
+        x, y = (float(v) for v in np.asarray(state, dtype=np.float64).ravel()[:2])
         o = _checks.pose("reference_pose", reference_pose)
         c, s = math.cos(o[2]), math.sin(o[2])
-        return o.copy(), np.array([o[0] + x * s + y * c, o[1] - x * c + y * s, o[2]]), w
+        return o.copy(), np.array([o[0] + x * s + y * c, o[1] - x * c + y * s, o[2]])
 
     def command_from_control(self, role, u, pursuer_pose, evader_pose):
+        check_role(role)
         u = float(np.asarray(u).ravel()[0])
         return u if role == "pursuer" else float(pursuer_pose[2]) - u

@@ -9,7 +9,7 @@ with the reduced model's kinematic car without disturbance (``kinematic-lag``), 
 figure with both sets' zero levels on the same ``psi`` slices.
 
 Default 4-D grid :data:`SLIP_SHAPE` (35 x 33 x 28 x 9 on the run's domain and
-``w in [-w_max, w_max]``): about 0.22 m, 0.22 rad and 0.34 rad/s spacing, 290 k nodes, about 560
+``w / w_max in [-1, 1]``): about 0.22 m, 0.22 rad and 0.34 rad/s spacing, 290 k nodes, about 560
 steps to the 3 s horizon (the prefilter's ``w`` axis sets the time step).
 """
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 
 import hjreach
 
-__all__ = ["SLIP_SHAPE", "SLIP_PURSUERS_RUN", "SLIP_GAMES", "run_slip_aware", "plot_both_sets", "make_slip_game"]
+__all__ = ["SLIP_SHAPE", "SLIP_PURSUERS_RUN", "run_slip_aware", "plot_both_sets"]
 
 #: Default grid of the slip-aware set in ``hjreach run``.
 SLIP_SHAPE = (35, 33, 28, 9)
@@ -68,16 +68,21 @@ def plot_both_sets(kin_result, slip_result, path, *, capture_radius, psis=None, 
     return hjreach.atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi), suffix=".png.tmp")
 
 
-def run_slip_aware(out, *, kin_result, speed_mps, friction, v2, R2, l, lo, hi, horizon, shape=None,
+def run_slip_aware(out, *, game_name=None, kin_result, speed_mps, friction, v2, R2, l, lo, hi, horizon, shape=None,
                    settings=None, pursuers=SLIP_PURSUERS_RUN, samples=100, margin=0.1, band=1.0, seed=0,
                    progress=None, validation_progress=None, log=None) -> dict:
     """Solve, save, validate and draw the slip-aware set of the run (module docstring).
+
+    ``game_name`` is the slip-aware game (:attr:`games.base.Game.slip_aware_game` of the run's
+    game; default :class:`~games.slip_aware.SlipAwareTwoCars`), built for the robot at
+    ``speed_mps`` on ``friction`` with the run's evader.
 
     Returns a dict: ``model`` (the reduced model's numbers), ``result`` (file), ``solve``
     (grid, steps, times), ``volume`` (4-D), ``slice_volume`` (``w = 0``, m^2 rad),
     ``kinematic_volume``, ``ratio``, ``reports`` (pursuer kind -> validation report dict),
     ``figure`` (file) and ``timings_s``.
     """
+    from .base import get_game
     from .slip_aware import SlipAwareTwoCars
     from .slip_validate import (
         SLIP_PURSUERS,
@@ -93,7 +98,10 @@ def run_slip_aware(out, *, kin_result, speed_mps, friction, v2, R2, l, lo, hi, h
         raise ValueError(f"slip-aware pursuers must be among {', '.join(SLIP_PURSUERS)}, got {bad}")
     timings = {}
     t0 = time.perf_counter()
-    game = SlipAwareTwoCars.from_robot(speed_mps, friction, v2=v2, l=l, R2=R2)
+    cls = get_game(game_name or SlipAwareTwoCars.name)
+    if not issubclass(cls, SlipAwareTwoCars):
+        raise ValueError(f"the run's slip-aware set is drawn on psi slices of two cars; got game {cls.name}")
+    game = cls.create(speed_mps=speed_mps, friction=friction, v2=v2, l=l, R2=R2)
     m = game.reduced_model()
     timings["identify"] = time.perf_counter() - t0
     say(f"reduced model: w_max {m.w_max_radps:.3f} rad/s ({m.fraction:g} of v/R), prefilter lag {m.lag_s:g} s, "
@@ -136,40 +144,7 @@ def run_slip_aware(out, *, kin_result, speed_mps, friction, v2, R2, l, lo, hi, h
                 solve=dict(shape=list(grid.shape), lo=list(grid.lo), hi=list(grid.hi), steps=meta["steps"],
                            wall_time_s=meta["wall_time_s"], compile_time_s=meta["compile_time_s"],
                            volume_change_last_interval=growth),
-                volume=res.volume(), slice_volume=slice_volume, kinematic_volume=kin_volume,
+                volume=res.volume() * game.w1_max,   # m^2 rad rad/s (the solver's last axis is w / w_max)
+                slice_volume=slice_volume, kinematic_volume=kin_volume,
                 ratio=slice_volume / kin_volume if kin_volume > 0 else math.nan,
                 reports=reports, timings_s=timings)
-
-
-# --------------------------------------------------------------------------- `hjreach solve NAME`
-
-#: Slip-aware games ``hjreach solve`` takes by name, with their defaults (evader, capture radius,
-#: domain of the position axes, horizon).
-SLIP_GAMES = {
-    "two-cars-slip": dict(v2=2.0, R2=2.0, l=0.48, lo=(-1.5, -3.5, 0.0), hi=(6.0, 3.5, 2.0 * math.pi),
-                          shape=SLIP_SHAPE, horizon=3.0,
-                          description="two cars, the slipping robot's reduced model as the pursuer "
-                                      "(x, y, psi, w); default evader of the dissertation's Fig. 6.16"),
-    "homicidal-chauffeur-slip": dict(v2=1.5, l=0.24, lo=(-0.8, -0.8), hi=(0.8, 0.8), shape=(81, 81, 15),
-                                     horizon=1.5,
-                                     description="Homicidal Chauffeur, the slipping robot's reduced model as "
-                                                 "the pursuer (x, y, w); default evader of Fig. 6.15"),
-}
-
-
-def make_slip_game(name, speed_mps, friction, *, v2=None, R2=None, l=None):
-    """The slip-aware game ``name`` (:data:`SLIP_GAMES`) for the robot at ``speed_mps`` on ``friction``."""
-    from .slip_aware import SlipAwareHomicidalChauffeur, SlipAwareTwoCars
-
-    if name not in SLIP_GAMES:
-        raise ValueError(f"slip-aware game must be one of {', '.join(SLIP_GAMES)}, got {name!r}")
-    d = SLIP_GAMES[name]
-    if speed_mps is None or friction is None:
-        raise ValueError(f"game {name} needs --pursuer-speed V and --friction MU (the slipping robot)")
-    v2 = d["v2"] if v2 is None else v2
-    l = d["l"] if l is None else l
-    if name == "two-cars-slip":
-        return SlipAwareTwoCars.from_robot(speed_mps, friction, v2=v2, l=l, R2=d["R2"] if R2 is None else R2)
-    if R2 is not None:
-        raise ValueError("--R2 does not apply to homicidal-chauffeur-slip (its evader turns freely)")
-    return SlipAwareHomicidalChauffeur.from_robot(speed_mps, friction, v2, l)

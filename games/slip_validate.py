@@ -112,8 +112,8 @@ class SlipAwarePlay:
         if lookahead_s is None:
             lookahead_s = 2.0 * min(grid.spacing[:2]) / max(game.v1, game.v2)
         self.lookahead = number("lookahead_s", lookahead_s, positive=True)
-        self._up = game.control_samples("pursuer")
-        self._ue = game.control_samples("evader")
+        self._up = game.play_samples("pursuer")
+        self._ue = game.play_samples("evader")
         self._lo = np.array([lo if not per else -np.inf for lo, per in zip(grid.lo, grid.periodic)])
         self._hi = np.array([hi if not per else np.inf for hi, per in zip(grid.hi, grid.periodic)])
         self._cache = (None, None)
@@ -141,14 +141,14 @@ class SlipAwarePlay:
         ax = g.yaw_axis
         up = self._up[:, None, :]
         ue = self._ue[None, :, :]
-        w = state[ax]
-        wc = g.w1_max * up[..., 0]
-        w_next = wc + (w - wc) * math.exp(-h / g.lag_s)
+        z = state[ax]                       # the yaw rate as a fraction of w1_max
+        uc = up[..., 0]
+        z_next = uc + (z - uc) * math.exp(-h / g.lag_s)
         mid = np.broadcast_to(state, (len(self._up), len(self._ue), state.size)).copy()
-        mid[..., ax] = 0.5 * (w + w_next)
+        mid[..., ax] = 0.5 * (z + z_next)
         f = g.dynamics(mid, up, ue)
         nxt = mid + h * f
-        nxt[..., ax] = np.clip(np.broadcast_to(w_next, nxt.shape[:2]), -g.w1_max, g.w1_max)
+        nxt[..., ax] = np.clip(np.broadcast_to(z_next, nxt.shape[:2]), -1.0, 1.0)
         return nxt.reshape(-1, state.size)
 
     def controls(self, state, t=0.0):
@@ -187,8 +187,8 @@ class SlipAwarePlay:
 
 def default_grid(game, shape=None, lo=None, hi=None):
     """The grid of a slip-aware game: the dissertation's Fig. 6.16 domain for two cars
-    (``[-1.5, 6] x [-3.5, 3.5] x [0, 2 pi) x [-w1_max, w1_max]``), ``[-4, 4] x [-3, 5] x
-    [-w1_max, w1_max]`` for the Homicidal Chauffeur."""
+    (``[-1.5, 6] x [-3.5, 3.5] x [0, 2 pi) x [-1, 1]``), ``[-4, 4] x [-3, 5] x [-1, 1]`` for the
+    Homicidal Chauffeur (the last axis is ``w / w1_max``, see :mod:`games.slip_aware`)."""
     wl, wh = game.yaw_domain()
     if isinstance(game, SlipAwareTwoCars):
         lo = (-1.5, -3.5, 0.0) if lo is None else tuple(lo)
@@ -214,21 +214,25 @@ def solve_slip_aware(game, grid=None, horizon=3.0, *, settings=None, times=None,
     """Solve the slip-aware game's capture tube (BRT) on ``grid`` (default :func:`default_grid`)."""
     grid = default_grid(game) if grid is None else grid
     meta = dict(game=game.name, parameters=game.parameters(), horizon=float(horizon), mode="brt",
-                units={n: u for n, u in zip(game.state_names, ("m", "m", "rad", "rad/s")
-                                            if game.ndim == 4 else ("m", "m", "rad/s"))})
+                units=dict(zip(game.state_names, game.state_units)))
     return hjreach.solve(grid, game, game.target(grid), horizon, settings=settings, times=times, keep=keep,
                          progress=progress, metadata=meta)
 
 
-def slice_at_yaw_rate(result, w0=0.0):
-    """``(grid, value)`` of the slice ``w = w0`` (w0 must be a node of the w axis)."""
+def slice_at_yaw_rate(result, w0=0.0, w_max=None):
+    """``(grid, value, index)`` of the slice ``w = w0`` (rad/s; ``w0 / w_max`` must be a node of the
+    solver's axis ``w / w_max``; ``w_max`` default: the result's ``w1_max``)."""
     g = result.grid
     ax = g.ndim - 1
-    k = (w0 - g.lo[ax]) / g.spacing[ax]
+    if w0 != 0.0 and w_max is None:
+        meta = result.metadata if isinstance(result.metadata, dict) else {}
+        w_max = float((meta.get("parameters") or {})["w1_max"])
+    z0 = 0.0 if w0 == 0.0 else w0 / w_max
+    k = (z0 - g.lo[ax]) / g.spacing[ax]
     ki = int(round(k))
     if abs(k - ki) > 1e-6 or not (0 <= ki < g.shape[ax]):
-        raise ValueError(f"w0 = {w0} is not a node of the w axis [{g.lo[ax]:.4g}, {g.hi[ax]:.4g}] "
-                         f"({g.shape[ax]} points)")
+        raise ValueError(f"w0 = {w0} (w / w_max = {z0:.4g}) is not a node of the w / w_max axis "
+                         f"[{g.lo[ax]:.4g}, {g.hi[ax]:.4g}] ({g.shape[ax]} points)")
     sub = hjreach.Grid(g.lo[:ax], tuple(g.hi[:ax]), g.shape[:ax], g.periodic[:ax])
     return sub, np.take(np.asarray(result.value), ki, axis=ax), ki
 
@@ -268,6 +272,7 @@ def validate_slip_aware(result, game, pursuer="slipping-lag", *, samples=100, ma
     else:
         play = SlipAwarePlay(game, result.grid, result.value, player, lookahead_s)
     w0 = float(yaw_rate)
+    z0 = w0 / game.w1_max
     reports = {}
     fake = SimpleNamespace(grid=sub, value=v_slice)
     todo = {}
@@ -282,8 +287,9 @@ def validate_slip_aware(result, game, pursuer="slipping-lag", *, samples=100, ma
         misses = []
         caps = []
         for st, v in zip(pts, vals):
-            state = np.append(st, w0)
-            p_pose, e_pose, w = game.from_game(state)
+            state = np.append(st, z0)
+            p_pose, e_pose = game.from_game(state)
+            w = float(game.yaw_rate(state))
             player.reset(p_pose, w)
             play.reset()
             sim = simulate_game(_Keep(player, w), evader, play.pursuer, play.evader, p_pose, e_pose,
@@ -294,7 +300,7 @@ def validate_slip_aware(result, game, pursuer="slipping-lag", *, samples=100, ma
                 (t_cap is None or t_cap > horizon)
             agree += ok
             if not ok and len(misses) < max_misses:
-                misses.append(dict(state=[float(s) for s in state], value=float(v), capture_time_s=t_cap,
+                misses.append(dict(state=[float(s) for s in st] + [w0], value=float(v), capture_time_s=t_cap,
                                    min_distance_m=float(sim.min_distance)))
             done += 1
             if progress is not None:
@@ -348,14 +354,16 @@ class _Keep:
 
 def game_from_slip_result(result):
     """The slip-aware game a result was computed for, rebuilt from its metadata (or None when the
-    result is not of a slip-aware game)."""
+    result is not of a slip-aware game).  A result whose yaw-rate axis is in rad/s (written before
+    the axis became ``w / w1_max``) is refused: its grid would be misread."""
     meta = result.metadata if isinstance(result.metadata, dict) else {}
     name = meta.get("game")
     if name not in (SlipAwareTwoCars.name, SlipAwareHomicidalChauffeur.name):
         return None
-    p = dict(meta.get("parameters") or {})
-    robot = dict(speed_mps=p.get("speed_mps"), friction=p.get("friction")) if p.get("friction") else None
-    args = [p[k] for k in ("v1", "w1_max", "lag_s", "k_eta", "d_omega", "d_eta", "d_speed", "v2", "l")]
-    if name == SlipAwareTwoCars.name:
-        return SlipAwareTwoCars(*args, w2_max=p["w2_max"], robot=robot)
-    return SlipAwareHomicidalChauffeur(*args, robot=robot)
+    cls = SlipAwareTwoCars if name == SlipAwareTwoCars.name else SlipAwareHomicidalChauffeur
+    unit = (meta.get("units") or {}).get(cls.state_names[-1])
+    if unit is not None and unit != cls.state_units[-1]:
+        raise ValueError(f"this {name} result has its yaw-rate axis in {unit}, from an older version; "
+                         f"solve it again (the axis is now w / w1_max)")
+    p = {k: v for k, v in dict(meta.get("parameters") or {}).items() if v is not None}
+    return cls.create(**p)

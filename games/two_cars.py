@@ -180,6 +180,7 @@ class TwoCars(Game):
         Parameter("frame", "whose body frame the state uses", default="pursuer", choices=FRAMES),
     )
     default_preset = "two-cars-fig6.16"
+    slip_aware_game = "two-cars-slip"    # games/slip_aware.py
     named_starts = (
         NamedStart("e0=[3,0,pi] (dissertation Figs. 6.24-6.26)", (0.0, 0.0, 0.0), (3.0, 0.0, math.pi),
                    dict(v1=2.0, v2=2.0, R1=1.3, R2=2.0, l=0.48), "capture"),
