@@ -381,8 +381,8 @@ def _add_solve(subparsers):
         description="Compute the backward reachable tube (or set) of a preset, of a game with "
                     f"its default problem, or of a TOML scenario file. Presets: {', '.join(PRESETS)}. "
                     f"Games: {', '.join(GAMES)}. Options override the preset or file. --pursuer-speed V "
-                    "--friction MU put the slipping robot behind the pursuer (its equivalent kinematic car, or, for a slip-aware game, its "
-                    "reduced model).")
+                    "--friction MU put the slipping robot behind the pursuer (its equivalent kinematic car, "
+                    "or, for a slip-aware game, its reduced model).")
     p.add_argument("name", nargs="?", help="preset or game name (see `hjreach presets`)")
     p.add_argument("--scenario", metavar="FILE.toml", help="a whole problem in a TOML file "
                    f"(format: the example {EXAMPLE})")

@@ -148,9 +148,11 @@ def test_solve_takes_the_slip_aware_game_by_name(tmp_path):
     assert summary["game"] == "homicidal-chauffeur-slip" and summary["grid"] == [31, 31, 7]
     res = hjreach.Result.load(out)
     assert res.metadata["parameters"]["friction"] == 0.3
-    assert_usage_error(hj("solve", "two-cars-slip", "--out", tmp_path / "x.npz", check=False), "--pursuer-speed")
+    assert summary["lo"][-1] == -1.0 and summary["hi"][-1] == 1.0        # the axis is w / w_max
+    assert_usage_error(hj("solve", "two-cars-slip", "--friction", "0.3", "--out", tmp_path / "x.npz", check=False),
+                       "--pursuer-speed")
     assert_usage_error(hj("solve", "two-cars-slip", "--pursuer-speed", "2", "--friction", "0.3", "--grid",
-                          "21,21,16,6", "--out", tmp_path / "x.npz", check=False), "odd")
+                          "21,21,16", "--out", tmp_path / "x.npz", check=False), "4 entries")
 
 
 def test_run_refuses_bad_input_before_work(tmp_path):

@@ -131,7 +131,7 @@ def test_cars_hamiltonian_is_the_max_min(model):
     rng = np.random.default_rng(3)
     for _ in range(25):
         x = np.array([rng.uniform(-2, 5), rng.uniform(-3, 3), rng.uniform(0, 2 * np.pi),
-                      rng.uniform(-game.w1_max, game.w1_max)])
+                      rng.uniform(-1, 1)])                    # the last axis is w / w1_max
         p = rng.normal(size=4)
         assert game.hamiltonian_at(x, p) == pytest.approx(_brute_cars(game, x, p), abs=1e-9)
         # the dissipation bound covers |dH/dp_i| (finite differences)
@@ -148,7 +148,7 @@ def test_hc_hamiltonian_is_the_max_min(model):
                                        model.d_omega_radps, model.d_eta_mps, model.d_speed_mps, v2=1.5, l=0.24)
     rng = np.random.default_rng(4)
     for _ in range(15):
-        x = np.array([rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-game.w1_max, game.w1_max)])
+        x = np.array([rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-1, 1)])
         p = rng.normal(size=3)
         # the evader's heading is sampled every half degree: the max is reached to 4e-5 relative
         assert game.hamiltonian_at(x, p) == pytest.approx(_brute_hc(game, x, p), rel=1e-4, abs=1e-6)
@@ -157,11 +157,67 @@ def test_hc_hamiltonian_is_the_max_min(model):
 def test_game_frames_round_trip(model):
     game = _game(model)
     s = np.array([1.2, -0.7, 2.5, 0.3])
-    p, e, w = game.from_game(s, (0.4, -1.0, 0.9))
+    p, e = game.from_game(s, (0.4, -1.0, 0.9))
+    w = game.yaw_rate(s)
+    assert w == pytest.approx(0.3 * game.w1_max)                     # the state holds w / w1_max
     assert np.allclose(game.to_game(p, e, w), s)
     hc = SlipAwareHomicidalChauffeur(2.0, 1.0, 0.2, 0.1, 0.05, 0.05, 0.01, v2=1.5, l=0.24)
-    p, e, w = hc.from_game(np.array([0.5, 1.5, -0.2]), (1.0, 2.0, 0.3))
-    assert np.allclose(hc.to_game(p, e, w), [0.5, 1.5, -0.2])
+    s = np.array([0.5, 1.5, -0.2])
+    p, e = hc.from_game(s, (1.0, 2.0, 0.3))
+    assert np.allclose(hc.to_game(p, e, hc.yaw_rate(s)), s)
+
+
+def _h_cars_in_w(game, x, p):
+    """The two-cars Hamiltonian of the module docstring in the unscaled state (x, y, psi, w)."""
+    w = x[3]
+    sigma = p[0] * x[1] - p[1] * x[0] - p[2]
+    return (p[0] * (w * x[1] + game.v2 * math.cos(x[2]) - game.v1)
+            + p[1] * (-w * x[0] + game.v2 * math.sin(x[2]) + game.k_eta * w) - p[2] * w
+            - p[3] * w / game.lag_s - game.w1_max / game.lag_s * abs(p[3]) + game.w2_max * abs(p[2])
+            + game.d_speed * abs(p[0]) + game.d_eta * abs(p[1]) + game.d_omega * abs(sigma))
+
+
+def _h_hc_in_w(game, x, p):
+    w = x[2]
+    return (p[0] * (w * x[1] - game.k_eta * w) + p[1] * (-w * x[0] - game.v1) - p[2] * w / game.lag_s
+            - game.w1_max / game.lag_s * abs(p[2]) + game.v2 * math.hypot(p[0], p[1])
+            + game.d_eta * abs(p[0]) + game.d_speed * abs(p[1]) + game.d_omega * abs(p[0] * x[1] - p[1] * x[0]))
+
+
+def test_scaled_yaw_axis_is_the_same_game(model):
+    """The solver's axis z = w / w1_max: H(x_z, p_z) with p_z = w1_max p_w equals the docstring's
+    Hamiltonian in w, and the last dissipation bound is a_w / w1_max (so a_z / dz = a_w / dw)."""
+    cars = _game(model)
+    hc = SlipAwareHomicidalChauffeur(model.speed_mps, model.w_max_radps, model.lag_s, model.k_eta_m,
+                                     model.d_omega_radps, model.d_eta_mps, model.d_speed_mps, v2=1.5, l=0.24)
+    rng = np.random.default_rng(8)
+    for game, h_w in ((cars, _h_cars_in_w), (hc, _h_hc_in_w)):
+        W = game.w1_max
+        n = game.ndim
+        for _ in range(20):
+            xw = rng.uniform(-2, 2, n)
+            xw[-1] = rng.uniform(-W, W)
+            pw = rng.normal(size=n)
+            xz, pz = xw.copy(), pw.copy()
+            xz[-1] /= W
+            pz[-1] *= W
+            assert game.hamiltonian_at(xz, pz) == pytest.approx(h_w(game, xw, pw), rel=1e-12, abs=1e-12)
+            a_w = (abs(xw[-1]) + W) / game.lag_s
+            assert game.partial_bounds_at(xz, pz, pz)[-1] * W == pytest.approx(a_w, rel=1e-12)
+
+
+def test_slip_games_build_from_the_robot_and_rebuild_from_metadata(model):
+    """create() with the robot's speed and friction identifies the reduced model; the metadata
+    parameters rebuild the same kernel row; half the model numbers are refused."""
+    from games.base import make_game
+    from hjreach import InputError
+
+    g = make_game("two-cars-slip", dict(speed_mps=2.0, friction=0.3))
+    assert g.w1_max == pytest.approx(model.w_max_radps) and g.lag_s == model.lag_s
+    again = make_game("two-cars-slip", g.parameters())
+    np.testing.assert_array_equal(again.params, g.params)
+    with pytest.raises(InputError, match="missing"):
+        make_game("homicidal-chauffeur-slip", dict(v1=2.0, w1_max=1.0))
 
 
 # --------------------------------------------------------------------------- sets
