@@ -1040,7 +1040,10 @@ def _cmd_validate(args) -> int:
     check_validation_size(result, args.samples, args.dt, args.long_factor, args.force)
     from games.slip_validate import SLIP_PURSUERS, game_from_slip_result, validate_slip_aware
 
-    slip_game = game_from_slip_result(result)
+    try:
+        slip_game = game_from_slip_result(result)
+    except ValueError as exc:
+        raise UsageError(f"validate: {args.result!r}: {exc}") from None
     if slip_game is not None:
         if args.pursuer not in SLIP_PURSUERS:
             raise UsageError(f"validate: {args.result!r} is a slip-aware set; --pursuer must be one of "

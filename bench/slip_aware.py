@@ -82,7 +82,8 @@ def cmd_solve(args):
     before = np.count_nonzero(np.asarray(res.values[-2]) <= 0)
     after = np.count_nonzero(np.asarray(res.values[-1]) <= 0)
     out = dict(shape=list(grid.shape), points=n, steps=steps, wall_time_s=meta["wall_time_s"],
-               warmup_s=warm, ns_per_point_stage=ns, peak_rss_mb=_peak_mb(), volume_4d=res.volume(),
+               warmup_s=warm, ns_per_point_stage=ns, peak_rss_mb=_peak_mb(),
+               volume_4d=res.volume() * game.w1_max,  # m^2 rad rad/s: the solver's last axis is w / w_max
                slice_w0_volume=float(np.count_nonzero(s0 <= 0)) * cell3,
                growth_last_second=(after - before) / max(before, 1), horizon_s=args.horizon,
                threads=__import__("numba").get_num_threads())
@@ -139,7 +140,7 @@ def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed
                w_max_radps=m.w_max_radps, fraction=m.fraction, lag_s=m.lag_s, k_eta_m=m.k_eta_m,
                d_omega=m.d_omega_radps, d_eta=m.d_eta_mps, d_speed=m.d_speed_mps,
                volume_kinematic=v_kin, volume_slip_w0=v_slip, ratio=v_slip / v_kin if v_kin > 0 else math.nan,
-               volume_4d=res.volume(), solve_4d_s=t4, steps_4d=int(res.metadata["steps"]),
+               volume_4d=res.volume() * game.w1_max, solve_4d_s=t4, steps_4d=int(res.metadata["steps"]),
                shape=list(grid.shape))
     if validate:
         rep = validate_slip_aware(res, game, "slipping-lag", samples=samples, seed=seed)
