@@ -311,6 +311,11 @@ def _add_solve(subparsers):
     p.add_argument("--times", type=parse_times, help="extra output times (s), comma separated; keeps all")
     p.add_argument("--hitting-time", action="store_true", help="also store the time to capture per node")
     p.add_argument("--float32", action="store_true", help="store values in float32")
+    p.add_argument("--narrow-band", dest="narrow_band", nargs="?", const=10, default=None, metavar="CELLS",
+                   type=count("--narrow-band", 5),
+                   help="update only the nodes within CELLS cells of the zero level set (default 10 when "
+                        "given without a number; at least the scheme's stencil half-width + 2); values away "
+                        "from the front are then clamped (sign only)")
     g = p.add_argument_group("game parameters (override the preset)")
     g.add_argument("--v1", type=positive("--v1"), help="pursuer speed (m/s)")
     g.add_argument("--v2", type=positive("--v2"), help="evader speed (m/s)")
@@ -397,7 +402,7 @@ def _cmd_solve(args) -> int:
     scenario, model, cfl = scenario_from_args(args)
     out = check_output_path(args.out, ".npz")
     settings = scenario.settings(**({"cfl": cfl} if cfl is not None else {}),
-                                 dtype="float32" if args.float32 else "float64")
+                                 dtype="float32" if args.float32 else "float64", narrow_band=args.narrow_band)
     scenario.grid.check_memory(settings.dtype)
     if args.times is not None:
         bad = [t for t in args.times if not 0 < t <= scenario.horizon]

@@ -287,6 +287,12 @@ def compare_results(a, b, *, level=0.0, periodic=None) -> Comparison:
     va = np.asarray(ra.value, dtype=np.float64)
     vb = np.asarray(rb.value, dtype=np.float64)
     notes = []
+    from .narrow_band import is_narrow_band, require_sign_only
+
+    for r in (ra, rb):
+        require_sign_only(r, "compare_results", level)
+    if is_narrow_band(ra) or is_narrow_band(rb):
+        notes.append("a narrow-band result: values away from the zero level are clamped; only the sign is compared")
     same = _same_grid(ga, gb)
     if same:
         vb_on_a = vb

@@ -164,30 +164,30 @@ def _derivative_lines(L, weno):
     return out
 
 
-def _source(ham, pb, order, weno, dmode, track):
+def node_loop_lines(order, dmode, track, left, right, base, offset, count):
+    """The generated loop over the nodes of one line (or line segment): the game's
+    Hamiltonian at the average of the one-sided derivatives, its dissipation bounds, the
+    rate and its RK combination, and (``track``) the largest ``alpha_i``.
+
+    ``left[k]`` / ``right[k]``: expressions for the one-sided derivatives along internal
+    axis ``k`` at node ``i`` of the line; ``base``: the flat index of node 0 of the line;
+    ``offset``: the coordinate offset of node ``i`` along the last axis from ``lo``;
+    ``count``: the number of nodes.  Needs ``x0..`` of the other axes, ``lo``, ``plo``,
+    ``phi``, ``params``, ``clamp``, ``combine``, ``a``, ``b``, ``dt``, ``nB`` and the
+    buffer ``AL`` and maxima ``m0..`` (``track``) in scope.
+    """
     ndim = len(order)
     inv = [0] * ndim
     for m, g in enumerate(order):
         inv[g] = m
     r = range(ndim)
-    L = _Layout(ndim, weno)
-    A, B, K = L.A, L.B, L.K
+    B = ndim - 1
 
     def game(seq):  # internal-order names -> game-order tuple text
         return ", ".join(seq[inv[g]] for g in range(ndim))
 
-    # ------------------------------------------------------------ the node loop
-    # indices cast to unsigned: no negative-index wrap-around, so no gathers (see stencils)
-    left = {B: "Ls[i]", **({A: "LA[_U(cur + i)]"} if A is not None else {})}
-    right = {B: "Rs[i + 1]", **({A: "RA[i]"} if A is not None else {})}
-    if L.ring:
-        left[K] = "LK[_U(kcur + rk + i)]"
-        right[K] = "RK[i]"
-    for j, k in enumerate(L.pairwise):
-        left[k] = f"LO[_U({j} * nB + i)]"
-        right[k] = f"RO[_U({j} * nB + i)]"
     xs = game([f"x{k}" for k in r])
-    body = ["idx = _U(rb + i)", f"x{B} = lo{B} + i * dx{B}"]
+    body = [f"idx = _U({base} + i)", f"x{B} = lo{B} + {offset}"]
     for k in r:
         body += [f"L{k} = {left[k]}", f"R{k} = {right[k]}"]
     body.append(f"h = _ham(({xs},), ({game([f'0.5 * (L{k} + R{k})' for k in r])},), params)")
@@ -213,13 +213,39 @@ def _source(ham, pb, order, weno, dmode, track):
             "else:",
             "    out[idx] = rate"]
     keep = [f"AL[_U({k} * nB + i)] = a{k}" for k in r] if track else []
-    node_loop = ["for i in range(nB):"] + _indent(body + alpha + tail + keep, 4)
+    node_loop = [f"for i in range({count}):"] + _indent(body + alpha + tail + keep, 4)
     if track:
         # the largest alpha per axis, in a separate (scalar) loop so the node loop vectorises
-        node_loop.append("for i in range(nB):")
+        node_loop.append(f"for i in range({count}):")
         for k in r:
             node_loop += [f"    if AL[_U({k} * nB + i)] > m{k}:", f"        m{k} = AL[_U({k} * nB + i)]"]
+    return node_loop
 
+
+def _source(ham, pb, order, weno, dmode, track):
+    ndim = len(order)
+    inv = [0] * ndim
+    for m, g in enumerate(order):
+        inv[g] = m
+    r = range(ndim)
+    L = _Layout(ndim, weno)
+    A, B, K = L.A, L.B, L.K
+
+    def game(seq):  # internal-order names -> game-order tuple text
+        return ", ".join(seq[inv[g]] for g in range(ndim))
+
+    # ------------------------------------------------------------ the node loop
+    # indices cast to unsigned: no negative-index wrap-around, so no gathers (see stencils)
+    left = {B: "Ls[i]", **({A: "LA[_U(cur + i)]"} if A is not None else {})}
+    right = {B: "Rs[i + 1]", **({A: "RA[i]"} if A is not None else {})}
+    if L.ring:
+        left[K] = "LK[_U(kcur + rk + i)]"
+        right[K] = "RK[i]"
+    for j, k in enumerate(L.pairwise):
+        left[k] = f"LO[_U({j} * nB + i)]"
+        right[k] = f"RO[_U({j} * nB + i)]"
+    xs = game([f"x{k}" for k in r])
+    node_loop = node_loop_lines(order, dmode, track, left, right, "rb", f"i * dx{B}", "nB")
     # ------------------------------------------------------------ the stage kernel
     st = ["", "", '@njit(cache=True, parallel=True, error_model="numpy")',
           "def stage(v, y0, out, shape, lo, dx, periodic, scheme, eps, plo, phi, params,",

@@ -107,6 +107,9 @@ def export_mat(result: Result, path, *, all_times: bool = True) -> Path:
     """
     if not isinstance(result, Result):
         raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
+    from .narrow_band import refuse_values
+
+    refuse_values(result, "export_mat")
     path = Path(path)
     if path.suffix.lower() != ".mat":
         raise ValueError(f"MATLAB file path must end in .mat, got {str(path)!r}")

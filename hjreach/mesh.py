@@ -445,6 +445,9 @@ def export_zero_set(result: Result, path, *, level=0.0) -> ZeroSetSummary:
     if not isinstance(result, Result):
         raise TypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
     level = _check_level(level)
+    from .narrow_band import require_sign_only
+
+    require_sign_only(result, "export_zero_set", level)
     ndim = result.grid.ndim
     if ndim == 3:
         path, _ = _suffix(path, MESH_FORMATS, "mesh (3-D result)")

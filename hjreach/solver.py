@@ -42,6 +42,15 @@ def _choice(name, value, allowed):
         raise ValueError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
 
 
+def _check_band(width, scheme):
+    if width is None:
+        return
+    low = stencils.HALF_WIDTH[scheme] + 2
+    if isinstance(width, bool) or not isinstance(width, (int, np.integer)) or width < low:
+        raise ValueError(f"narrow_band must be None or a whole number of cells >= {low} for scheme "
+                         f"{scheme!r} (stencil half-width + 2), got {width!r}")
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Numerical settings of a solve.
@@ -60,6 +69,11 @@ class SolverSettings:
         Storage type of the value arrays (arithmetic is float64 either way).
     weno_epsilon : {"local", "global"}
         WENO5 smoothness epsilon (see :mod:`hjreach.stencils`).
+    narrow_band : int, optional
+        Update only the nodes within this many cells of the zero level set
+        (:mod:`hjreach.narrow_band`); at least the scheme's stencil half-width + 2 (5 for
+        WENO5).  ``None`` (default): every node, every stage.  The value away from the front
+        is then clamped (sign only; see the result's ``metadata["narrow_band"]``).
     """
 
     scheme: str = "weno5"
@@ -68,6 +82,7 @@ class SolverSettings:
     dissipation: str = "global"
     dtype: str = "float64"
     weno_epsilon: str = "local"
+    narrow_band: int | None = None
 
     def __post_init__(self):
         _choice("scheme", self.scheme, tuple(stencils.SCHEMES))
@@ -82,6 +97,7 @@ class SolverSettings:
         if not (0.0 < cfl <= 1.0):
             raise ValueError(f"cfl must be in (0, 1], got {self.cfl!r}")
         object.__setattr__(self, "cfl", cfl)
+        _check_band(self.narrow_band, self.scheme)
 
     @classmethod
     def accuracy(cls, name: str, **kwargs) -> "SolverSettings":
@@ -335,6 +351,26 @@ class _Stepper:
         self.rate(Y, K, True, V, dt, 1.0 / 3.0, 2.0 / 3.0)
         return K, dt, (V, Y)
 
+    # ------------------------------------------------------------------ hooks of the loop
+    # (the narrow-band stepper of hjreach.narrow_band overrides these)
+    def start(self, V, bufs):
+        """Called once before the first step."""
+
+    def after_step(self, V, bufs):
+        """Called after every step with the new values and the spare buffers."""
+
+    def post_step(self, new, old, obst, use_obstacle, hit, use_hit, t0, dt):
+        """Obstacle, first-hitting time and largest change of one step."""
+        return _post_step(new, old, obst, use_obstacle, hit, use_hit, t0, dt)
+
+    def output(self, V, dtype=None):
+        """The grid-shaped value array handed to the caller."""
+        return self.to_game(V, dtype)
+
+    def metadata(self, V):
+        """Entries for the result's metadata."""
+        return {}
+
     def warm_up(self):
         """Compile (or load from cache) every kernel on a tiny grid of the same kind."""
         n = 2 * self.hw + 2
@@ -353,6 +389,14 @@ class _Stepper:
             _post_step(new, v, v, False, hit, False, 0.0, 1e-3)
         finally:
             self.__dict__.update(saved)
+
+
+def _make_stepper(grid, dynamics, settings, mode):
+    if settings.narrow_band is None:
+        return _Stepper(grid, dynamics, settings, mode, order=internal_order(grid))
+    from .narrow_band import BandStepper
+
+    return BandStepper(grid, dynamics, settings, mode, order=internal_order(grid), width=settings.narrow_band)
 
 
 def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacle=None, times=None,
@@ -402,7 +446,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     grid.check_memory(settings.dtype)
 
     t_compile = time.perf_counter()
-    stepper = _Stepper(grid, dynamics, settings, mode, order=internal_order(grid))
+    stepper = _make_stepper(grid, dynamics, settings, mode)
     stepper.warm_up()
     compile_time = time.perf_counter() - t_compile
 
@@ -416,7 +460,8 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         hit = np.full(V.size, np.inf)
         hit[V <= 0] = 0.0
     hit_arg = hit if hit is not None else np.empty(1)
-    kept = [stepper.to_game(V)] if keep == "all" else []
+    stepper.start(V, bufs)
+    kept = [stepper.output(V)] if keep == "all" else []
     kept_times = [0.0] if keep == "all" else []
 
     post_step = obstacle is not None or hitting_time or convergence_tol is not None
@@ -434,9 +479,10 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
             if dt >= remaining * (1 - 1e-12):
                 dt = remaining
             if post_step:  # obstacle, hitting time, largest change: one pass, only when asked for
-                change = _post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
+                change = stepper.post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
             bufs = spare
             V = new
+            stepper.after_step(V, bufs)
             tau = t_out if dt == remaining else tau + dt
             steps += 1
             dt_min, dt_max_seen = min(dt_min, dt), max(dt_max_seen, dt)
@@ -446,7 +492,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
                 converged = True
                 break
         if keep == "all":
-            kept.append(stepper.to_game(V))
+            kept.append(stepper.output(V))
             kept_times.append(tau)
         if converged:
             break
@@ -473,10 +519,11 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         "compile_time_s": compile_time,
         "obstacle": obstacle is not None,
         "version": _version(),
+        **stepper.metadata(V),
     }
     if metadata:
         meta.update(metadata)
-    value = stepper.to_game(V)
+    value = stepper.output(V)
     return Result(
         grid=grid, value=value,
         times=np.array(kept_times if keep == "all" else [tau]),

@@ -340,6 +340,31 @@ def pad_line(v, base, n, periodic, w):
             w[n + 2 + m] = v0 + m * np.sign(v0) * s
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def pad_segment(v, base, n, i0, m, periodic, w):
+    """``pad_line`` for the ``m`` nodes ``i0 .. i0 + m - 1`` of the line starting at flat
+    offset ``base`` (``n`` nodes): ``w[j]`` is the value at line index ``i0 - 3 + j``
+    (``j`` in ``0 .. m + 5``), wrapped or extrapolated beyond the line's ends as ``pad_line``
+    does.  Used by the narrow-band kernel, which updates segments of lines."""
+    first = i0 - 3
+    if first >= 0 and i0 + m + 3 <= n:
+        for j in range(m + 6):
+            w[j] = v[_U(base + first + j)]
+        return
+    for j in range(m + 6):
+        k = first + j
+        if periodic:
+            w[j] = v[_U(base + (k % n + n) % n)]
+        elif k < 0:
+            v0 = v[_U(base)]
+            w[j] = v0 + (-k) * np.sign(v0) * abs(v0 - v[_U(base + 1)])
+        elif k > n - 1:
+            v0 = v[_U(base + n - 1)]
+            w[j] = v0 + (k - n + 1) * np.sign(v0) * abs(v0 - v[_U(base + n - 2)])
+        else:
+            w[j] = v[_U(base + k)]
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def line_weno(w, n, inv_dx, eps_global, dd, left, right):
     """WENO5 along a padded line ``w`` (see ``pad_line``): ``left[i]`` is the left derivative

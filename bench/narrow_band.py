@@ -1,0 +1,215 @@
+"""Narrow-band against dense hjreach solves, in one process, alternating.
+
+Run from the repository root::
+
+    python -m bench.narrow_band --cases air3d-101 --runs 3
+    python -m bench.narrow_band --cases air3d-101,hc-801,fig616 --runs 1 --width 6
+    python -m bench.narrow_band --scaling 51,101,151,201     # time vs N, log-log PNG
+
+Cases
+-----
+``air3d-N``  Air3D tube (``air3d`` preset) on ``N^3`` nodes, WENO5 + TVD-RK3, horizon 2.8 s.
+``hc-N``     Homicidal Chauffeur ``hc-limited`` (the dissertation's Fig. 6.15) on ``N^2``
+             nodes, its horizon 1.5 s.
+``fig616``   Two cars ``two-cars-fig6.16`` (the dissertation's Fig. 6.16) on 121 x 97 x 80
+             nodes, pursuer's frame, horizon 5 s.
+
+Every solve records the first-hitting-time map.  Per case: both variants run once to
+compile (compile time reported apart), then ``--runs`` times each, alternating; medians of
+the solve's ``wall_time_s``.  Accuracy of the (last) narrow-band result against the dense
+one: sign agreement over all nodes and over the nodes more than one cell (Chebyshev,
+index space) from the dense zero level, the set volume (node count x cell volume) and its
+difference, and the largest / median difference of the hitting time where both are
+finite.  ``--scaling`` solves Air3D at each N once dense and once narrow band, fits
+``time ~ N^p`` (least squares in log-log) and draws ``bench/out/narrow_band_scaling.png``.
+
+Records go to ``bench/out/narrow_band-<time>.json`` after every case (``bench/out`` is
+git-ignored).  CI never runs this.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+OUT = ROOT / "bench" / "out"
+
+
+def build(case):
+    from games.presets import get_preset
+
+    if case.startswith("air3d-"):
+        n = int(case.split("-")[1])
+        sc = get_preset("air3d").replace(shape=(n, n, n), horizon=2.8)
+    elif case.startswith("hc-"):
+        n = int(case.split("-")[1])
+        sc = get_preset("hc-limited").replace(shape=(n, n))
+    elif case == "fig616":
+        sc = get_preset("two-cars-fig6.16").replace(shape=(121, 97, 80))
+    else:
+        raise ValueError(f"unknown case {case!r}: air3d-N, hc-N or fig616")
+    grid, dyn, target, horizon = sc.build()
+    return sc, grid, dyn, target, horizon
+
+
+def _near_front(value, periodic):
+    from scipy import ndimage
+
+    inside = (value <= 0).astype(np.uint8)
+    hi, lo = inside.copy(), inside.copy()
+    for k, per in enumerate(periodic):
+        mode = "wrap" if per else "nearest"
+        hi = ndimage.maximum_filter1d(hi, 3, axis=k, mode=mode)
+        lo = ndimage.minimum_filter1d(lo, 3, axis=k, mode=mode)
+    return hi != lo
+
+
+def accuracy(dense, band, grid):
+    vd, vb = dense.value, band.value
+    inside_d, inside_b = vd <= 0, vb <= 0
+    far = ~_near_front(vd, grid.periodic)
+    out = {
+        "sign_agreement": float(np.mean(inside_d == inside_b)),
+        "sign_agreement_far": float(np.mean(inside_d[far] == inside_b[far])),
+        "nodes_far": int(far.sum()),
+        "volume_dense": float(inside_d.sum() * grid.cell_volume),
+        "volume_band": float(inside_b.sum() * grid.cell_volume),
+    }
+    out["volume_rel_diff"] = (out["volume_band"] - out["volume_dense"]) / out["volume_dense"]
+    if dense.hit_time is not None:
+        fd, fb = np.isfinite(dense.hit_time), np.isfinite(band.hit_time)
+        both = fd & fb
+        d = np.abs(dense.hit_time[both] - band.hit_time[both])
+        out.update(hit_max_diff=float(d.max()) if d.size else 0.0,
+                   hit_median_diff=float(np.median(d)) if d.size else 0.0,
+                   hit_finite_mismatch=int(np.count_nonzero(fd != fb)),
+                   dt_max=dense.metadata["dt_max"])
+    return out
+
+
+def run_case(case, runs, width, integrator="rk3"):
+    import hjreach
+
+    sc, grid, dyn, target, horizon = build(case)
+    variants = {"dense": None, "band": width}
+    settings = {k: hjreach.SolverSettings(scheme="weno5", time_integrator=integrator, narrow_band=w)
+                for k, w in variants.items()}
+    res, times, compile_s = {}, {k: [] for k in variants}, {}
+    for k in variants:  # compile (or load) first
+        r = hjreach.solve(grid, dyn, target, min(horizon, 1e-3), settings=settings[k], mode=sc.mode,
+                          hitting_time=True)
+        compile_s[k] = r.metadata["compile_time_s"]
+    for i in range(runs):
+        for k in (variants if i % 2 == 0 else list(variants)[::-1]):
+            r = hjreach.solve(grid, dyn, target, horizon, settings=settings[k], mode=sc.mode, hitting_time=True)
+            times[k].append(r.metadata["wall_time_s"])
+            res[k] = r
+            print(f"  {case} {k}: {r.metadata['wall_time_s']:.2f} s, {r.metadata['steps']} steps", flush=True)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    stages = {"rk1": 1, "rk2": 2, "rk3": 3}[integrator]
+    rec = {
+        "case": case, "shape": list(grid.shape), "horizon": horizon, "mode": sc.mode, "width_cells": width,
+        "runs": runs, "times_s": times, "median_s": med, "ratio": med["dense"] / med["band"],
+        "steps": {k: res[k].metadata["steps"] for k in variants}, "compile_s": compile_s,
+        "ns_per_point_stage_dense": med["dense"] / (grid.size * stages * res["dense"].metadata["steps"]) * 1e9,
+        "narrow_band": res["band"].metadata["narrow_band"],
+        "accuracy": accuracy(res["dense"], res["band"], grid),
+        "load_after": os.getloadavg(),
+    }
+    return rec
+
+
+def scaling(sizes, width, out_png):
+    import hjreach
+
+    rows = []
+    for n in sizes:
+        _sc, grid, dyn, target, horizon = build(f"air3d-{n}")
+        row = {"n": n}
+        for k, w in (("dense", None), ("band", width)):
+            s = hjreach.SolverSettings(narrow_band=w)
+            hjreach.solve(grid, dyn, target, 1e-3, settings=s)  # compile
+            r = hjreach.solve(grid, dyn, target, horizon, settings=s)
+            row[k] = r.metadata["wall_time_s"]
+            row[f"{k}_steps"] = r.metadata["steps"]
+            print(f"  scaling n={n} {k}: {row[k]:.2f} s", flush=True)
+        rows.append(row)
+    ns = np.array([r["n"] for r in rows], dtype=float)
+    fit = {}
+    for k in ("dense", "band"):
+        t = np.array([r[k] for r in rows])
+        fit[k] = float(np.polyfit(np.log(ns), np.log(t), 1)[0]) if len(rows) > 1 else None
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 4))
+        for k, mk in (("dense", "o-"), ("band", "s-")):
+            ax.loglog(ns, [r[k] for r in rows], mk, label=f"{k} (slope {fit[k]:.2f})" if fit[k] else k)
+        ax.set_xlabel("points per axis N (Air3D, N^3 nodes)")
+        ax.set_ylabel("solve wall time (s)")
+        ax.set_title(f"hjreach dense vs narrow band (W = {width}), shared 2-core machine")
+        ax.legend()
+        ax.grid(True, which="both", alpha=0.3)
+        fig.tight_layout()
+        tmp = out_png.with_suffix(".tmp.png")
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, out_png)
+    except Exception as exc:  # the numbers matter more than the picture
+        print(f"  plot failed: {exc}", file=sys.stderr)
+    return {"rows": rows, "exponents": fit, "png": str(out_png)}
+
+
+def _write(report, path):
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(report, indent=2, default=float))
+    os.replace(tmp, path)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cases", default="air3d-101", help="comma list: air3d-N, hc-N, fig616")
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--width", type=int, default=6, help="band half-width in cells")
+    ap.add_argument("--scaling", default="", help="comma list of N for the time-vs-N fit")
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args(argv)
+    if args.runs < 1:
+        ap.error("--runs must be >= 1")
+    OUT.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    path = Path(args.out) if args.out else OUT / f"narrow_band-{stamp}.json"
+    report = {"started": stamp, "load_before": os.getloadavg(), "cpus": os.cpu_count(),
+              "note": "machine shared with other processes; compare ratios only", "cases": []}
+    for case in [c for c in args.cases.split(",") if c]:
+        rec = run_case(case, args.runs, args.width)
+        report["cases"].append(rec)
+        a = rec["accuracy"]
+        print(f"{case}: dense {rec['median_s']['dense']:.2f} s, band {rec['median_s']['band']:.2f} s, "
+              f"ratio {rec['ratio']:.2f}x, band share {rec['narrow_band']['band_share_mean']:.3f}, "
+              f"sign {a['sign_agreement']:.7f} (far {a['sign_agreement_far']:.7f}), "
+              f"volume {a['volume_rel_diff']:+.2e}, hit max {a.get('hit_max_diff', float('nan')):.3g} s", flush=True)
+        _write(report, path)
+    if args.scaling:
+        sizes = [int(n) for n in args.scaling.split(",")]
+        report["scaling"] = scaling(sizes, args.width, OUT / "narrow_band_scaling.png")
+        print(f"scaling exponents: {report['scaling']['exponents']}", flush=True)
+        _write(report, path)
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

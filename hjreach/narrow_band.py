@@ -1,0 +1,565 @@
+"""Narrow-band solve: update only the nodes near the zero level set.
+
+The set a solve computes is decided on its boundary; far from it the value is only read
+for its sign.  With ``SolverSettings(narrow_band=W)`` the solver keeps a *band*, the nodes
+within ``W`` cells (Chebyshev distance in index space, periodic axes wrapped) of a node
+whose sign differs from one of its axis neighbours, and every stage updates only the band
+(Adalsteinsson & Sethian 1995; Peng, Merriman, Osher, Zhao & Kang 1999 use a band in
+distance; a band in cells needs no signed-distance re-initialisation).
+
+Band edge
+    Nodes outside the band are *frozen*: they keep the value they had when they left the
+    band (at the start: the target, with the obstacle applied).  Stencils at the band's
+    edge read those frozen values.
+Rebuild
+    The front moves at most one cell per step along any axis: the step is
+    ``cfl / sum_i(max alpha_i / dx_i)`` with ``cfl <= 1`` and the maximum taken over the
+    band, which holds the front.  The band is rebuilt every ``W - h - 1`` steps (``h`` the
+    scheme's stencil half-width: 3 for WENO5), so the front is always at least ``h + 1``
+    cells inside it.  A new part of the set can only appear next to the old one (the set a
+    step later lies within one step's reach of the set before), so nothing is missed.
+CFL bound and dissipation
+    ``max alpha_i`` (and, for local Lax-Friedrichs or bounds that depend on the costate,
+    the derivative ranges) are taken over the band only.
+Accuracy
+    The zero level set is the dense solve's to within the scheme's error when the band is
+    wide enough; a narrow band feeds its frozen (stale) values into the band at its
+    trailing edge.  Under transport the error they carry stays at their own level of V,
+    but the dissipation spreads it a few cells: in the tests (a translating disc, 61^2,
+    WENO5) a 7-cell band keeps every sign away from the front but has 40 times the dense
+    error right at the front (0.06 cells), a 12-cell band the dense error.
+Values away from the front
+    At the end the nodes outside the band are *clamped*: set to ``-c`` inside (``V <= 0``)
+    and ``+c`` outside, ``c`` the largest ``|V|`` over the band.  Their sign is the dense
+    solve's; their magnitude is not the dense value function.  The result's metadata
+    carries ``narrow_band`` (width, rebuilds, band share of the grid, ``clamp_value``), and
+    the layers that read values as numbers (comparison of two value functions, export of
+    the value at a state) refuse or warn.  The first-hitting-time map is exact where it is
+    finite: a node's time is recorded when the front crosses it, inside the band.
+
+Cost: each stage costs about the band's node count times the per-node cost of the band
+kernel (every axis but the contiguous one uses node-by-node WENO5 from seven lines, about
+1.3-1.6 times the dense kernel's cost per node), plus a rebuild (a few passes over a byte
+array of the grid's size) every ``W - h - 1`` steps.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from . import stencils
+from .codegen import load_generated_module, source_hash
+from .kernels import KERNEL_VERSION, _check_kernel_function, _indent, node_loop_lines
+from .solver import _Stepper
+
+__all__ = ["DEFAULT_WIDTH", "BandStepper", "band_kernel", "is_narrow_band", "min_width", "refuse_values", "require_sign_only"]
+
+#: Band half-width in cells used when ``--narrow-band`` is given without a value.
+DEFAULT_WIDTH = 10
+
+
+def min_width(scheme):
+    """Smallest band half-width (cells) for a scheme: its stencil half-width plus two, so
+    the band is rebuilt at least every step."""
+    return stencils.HALF_WIDTH[scheme] + 2
+
+
+def is_narrow_band(result) -> bool:
+    """Whether a result (or its metadata dict) comes from a narrow-band solve."""
+    meta = result if isinstance(result, dict) else getattr(result, "metadata", None) or {}
+    return bool(meta.get("narrow_band"))
+
+
+def require_sign_only(result, what, level=0.0):
+    """Refuse to use a narrow-band result's values as numbers: only the zero level set (the
+    sign of V) is the dense solve's.  ``what`` names the operation in the message."""
+    if is_narrow_band(result) and float(level) != 0.0:
+        raise ValueError(f"{what}: the result comes from a narrow-band solve, whose values away from the zero "
+                         f"level are clamped (sign only); only level 0 is available, got level {level!r}. "
+                         "Solve without narrow_band for other levels.")
+
+
+def refuse_values(result, what):
+    """Refuse an operation that hands out the value function itself (export as dense data)."""
+    if is_narrow_band(result):
+        raise ValueError(f"{what}: the result comes from a narrow-band solve, whose values away from the zero "
+                         "level are clamped (sign only) and would be read as the value function; solve "
+                         "without narrow_band to export values")
+
+
+# ---------------------------------------------------------------------------- generated kernel
+_HEADER = '''"""Generated by hjreach (kernel version {version}): narrow-band stage kernel for
+{ham_mod}.{ham_name} in {ndim} dimension(s), internal axis order {order}, {variant}.
+Safe to delete; it is regenerated."""
+import numpy as np
+from numba import njit, prange
+from hjreach.stencils import pad_segment, line_weno, line_generic, rows_weno, rows_generic, _U
+from {ham_mod} import {ham_name} as _ham
+from {pb_mod} import {pb_name} as _pb
+'''
+
+
+def _band_source(ham, pb, order, weno, dmode):
+    ndim = len(order)
+    B = ndim - 1
+    others = list(range(ndim - 1))
+    lines = ["", "", '@njit(cache=True, parallel=True, error_model="numpy")',
+             "def band_stage(v, y0, out, segs, chunks, shape, lo, dx, periodic, scheme, eps, plo, phi, params,",
+             "               clamp, combine, dt, a, b, alpha_max):"]
+    pro = [f"nB = shape[{B}]"]
+    for k in range(ndim):
+        pro.append(f"lo{k} = lo[{k}]; dx{k} = dx[{k}]; n{k} = shape[{k}]; plo{k} = plo[{k}]; phi{k} = phi[{k}]; "
+                   f"inv{k} = 1.0 / dx[{k}]; eps{k} = eps[{k}]; per{k} = periodic[{k}]")
+    if others:
+        pro.append(f"s{others[-1]} = nB")
+        for k in reversed(others[:-1]):
+            pro.append(f"s{k} = s{k + 1} * n{k + 1}")
+    pro.append("nchunks = chunks.shape[0] - 1")
+    pro.append("for c in prange(nchunks):")
+    lines += _indent(pro, 4)
+    u = ["w = np.empty(nB + 6)", "dd = np.empty(nB + 5)", "Ls = np.empty(nB + 1)", "Rs = np.empty(nB + 1)",
+         "gbuf = np.empty(7 * nB, v.dtype)", f"LO = np.empty({max(1, len(others))} * nB)",
+         f"RO = np.empty({max(1, len(others))} * nB)", f"AL = np.empty({ndim} * nB)"]
+    u += [f"m{k} = 0.0" for k in range(ndim)]
+    seg = ["rb = segs[sg, 0]", "line = segs[sg, 1]", "first = segs[sg, 2]", "m = segs[sg, 3]", "rem = line"]
+    for k in reversed(others):
+        seg += [f"i{k} = rem % n{k}", f"rem = rem // n{k}", f"x{k} = lo{k} + i{k} * dx{k}"]
+    seg.append(f"pad_segment(v, line * nB, nB, first, m, per{B}, w)")
+    if weno:
+        seg.append(f"line_weno(w, m, inv{B}, eps{B}, dd, Ls, Rs)")
+    else:
+        seg.append(f"line_generic(w, m, inv{B}, dx{B}, scheme, eps{B}, Ls, Rs)")
+    for j, k in enumerate(others):
+        if weno:
+            seg.append(f"rows_weno(v, gbuf, rb - i{k} * s{k}, s{k}, i{k}, n{k}, per{k}, m, inv{k}, eps{k}, "
+                       f"LO, {j} * nB, RO, {j} * nB)")
+        else:
+            seg.append(f"rows_generic(v, gbuf, rb - i{k} * s{k}, s{k}, i{k}, n{k}, per{k}, m, inv{k}, dx{k}, "
+                       f"scheme, eps{k}, LO, {j} * nB, RO, {j} * nB)")
+    left = {B: "Ls[i]"}
+    right = {B: "Rs[i + 1]"}
+    for j, k in enumerate(others):
+        left[k] = f"LO[_U({j} * nB + i)]"
+        right[k] = f"RO[_U({j} * nB + i)]"
+    seg += node_loop_lines(order, dmode, True, left, right, "rb", f"(first + i) * dx{B}", "m")
+    u += ["for sg in range(chunks[c], chunks[c + 1]):"] + _indent(seg, 4)
+    u += [f"alpha_max[c, {k}] = m{k}" for k in range(ndim)]
+    lines += _indent(u, 8)
+    head = _HEADER.format(version=KERNEL_VERSION, ham_mod=ham.__module__, ham_name=ham.__name__,
+                          pb_mod=pb.__module__, pb_name=pb.__name__, ndim=ndim, order=tuple(order),
+                          variant=f"{'WENO5' if weno else 'generic'} scheme, dissipation "
+                                  f"{('global', 'local', 'locallocal')[dmode]}")
+    return head + "\n".join(lines) + "\n"
+
+
+def band_kernel(ham, pb, order, *, weno=True, dmode=0):
+    """The generated narrow-band stage kernel: the fused stage of :mod:`hjreach.kernels`
+    restricted to a list of line segments, always recording the largest ``alpha_i``."""
+    _check_kernel_function(ham, "hamiltonian")
+    _check_kernel_function(pb, "partial_bounds")
+    order = tuple(int(k) for k in order)
+    if dmode not in (0, 1, 2):
+        raise ValueError(f"dmode must be 0, 1 or 2, got {dmode!r}")
+    src = _band_source(ham, pb, order, bool(weno), dmode)
+    deps = (source_hash(ham.py_func), source_hash(pb.py_func), source_hash(stencils))
+    tag = "".join(str(k) for k in order) + ("w" if weno else "g") + str(dmode)
+    return load_generated_module(f"band{len(order)}d_{tag}", src, deps).band_stage
+
+
+# ---------------------------------------------------------------------------- band bookkeeping
+# A band is a list of line segments, one row per segment: (flat index of its first node,
+# line index, index of its first node along the last axis, node count), int64.  ``chunks``
+# splits the rows into parallel work units of about equal node counts.
+
+@njit(cache=True, parallel=True)
+def _front_marks(v, shape, periodic, segs, chunks, mark):
+    """``mark[idx] = 1`` for every node of the segments whose sign (``V <= 0`` or not)
+    differs from that of an axis neighbour (periodic axes wrapped).  Each node writes
+    only its own mark."""
+    ndim = shape.shape[0]
+    shape[ndim - 1]
+    for c in prange(chunks.shape[0] - 1):
+        idxs = np.empty(ndim, np.int64)
+        for sg in range(chunks[c], chunks[c + 1]):
+            rb = segs[sg, 0]
+            rem = segs[sg, 1]
+            for k in range(ndim - 2, -1, -1):
+                idxs[k] = rem % shape[k]
+                rem //= shape[k]
+            i0 = segs[sg, 2]
+            for i in range(segs[sg, 3]):
+                idx = rb + i
+                s = v[idx] <= 0.0
+                hit = False
+                ib = i0 + i
+                stride = 1
+                for k in range(ndim - 1, -1, -1):
+                    n = shape[k]
+                    ik = ib if k == ndim - 1 else idxs[k]
+                    if ik + 1 < n:
+                        if (v[idx + stride] <= 0.0) != s:
+                            hit = True
+                    elif periodic[k] and n > 1:
+                        if (v[idx - ik * stride] <= 0.0) != s:
+                            hit = True
+                    if ik > 0:
+                        if (v[idx - stride] <= 0.0) != s:
+                            hit = True
+                    elif periodic[k] and n > 1:
+                        if (v[idx + (n - 1) * stride] <= 0.0) != s:
+                            hit = True
+                    if hit:
+                        break
+                    stride *= n
+                if hit:
+                    mark[idx] = 1
+
+
+@njit(cache=True, parallel=True)
+def _dilate_axis(src, dst, n, s, outer, width, periodic):
+    """``dst = 1`` where ``src`` has a 1 within ``width`` nodes along an axis of length ``n``
+    and stride ``s`` (the array seen as ``(outer, n, s)``), wrapped if ``periodic``."""
+    cbs = 4096
+    ncb = (s + cbs - 1) // cbs
+    w = min(width, n)
+    for u in prange(outer * ncb):
+        o = u // ncb
+        c0 = (u % ncb) * cbs
+        c1 = min(s, c0 + cbs)
+        base = o * n * s
+        dist = np.empty(c1 - c0, np.int64)
+        for c in range(c1 - c0):
+            dist[c] = width + 1
+        if periodic:
+            for i in range(n - w, n):
+                for c in range(c1 - c0):
+                    dist[c] = 0 if src[base + i * s + c0 + c] else dist[c] + 1
+        for i in range(n):
+            for c in range(c1 - c0):
+                j = base + i * s + c0 + c
+                dist[c] = 0 if src[j] else dist[c] + 1
+                dst[j] = 1 if dist[c] <= width else 0
+        for c in range(c1 - c0):
+            dist[c] = width + 1
+        if periodic:
+            for i in range(w - 1, -1, -1):
+                for c in range(c1 - c0):
+                    dist[c] = 0 if src[base + i * s + c0 + c] else dist[c] + 1
+        for i in range(n - 1, -1, -1):
+            for c in range(c1 - c0):
+                j = base + i * s + c0 + c
+                dist[c] = 0 if src[j] else dist[c] + 1
+                if dist[c] <= width:
+                    dst[j] = 1
+
+
+@njit(cache=True)
+def _runs(mask, nB):
+    """The runs of 1s of ``mask`` along each line of ``nB`` nodes, as band rows."""
+    nlines = mask.size // nB
+    count = 0
+    for line in range(nlines):
+        base = line * nB
+        prev = 0
+        for i in range(nB):
+            m = mask[base + i]
+            if m and not prev:
+                count += 1
+            prev = m
+    segs = np.empty((count, 4), np.int64)
+    r = 0
+    for line in range(nlines):
+        base = line * nB
+        i = 0
+        while i < nB:
+            if mask[base + i]:
+                j = i
+                while j < nB and mask[base + j]:
+                    j += 1
+                segs[r, 0] = base + i
+                segs[r, 1] = line
+                segs[r, 2] = i
+                segs[r, 3] = j - i
+                r += 1
+                i = j
+            else:
+                i += 1
+    return segs
+
+
+@njit(cache=True, parallel=True)
+def _dilate_last(src, dst, nB, width, periodic):
+    """``_dilate_axis`` along the last (contiguous) axis: one line at a time."""
+    w = min(width, nB)
+    for line in prange(src.size // nB):
+        base = line * nB
+        dist = width + 1
+        if periodic:
+            for i in range(nB - w, nB):
+                dist = 0 if src[base + i] else dist + 1
+        for i in range(nB):
+            dist = 0 if src[base + i] else dist + 1
+            dst[base + i] = 1 if dist <= width else 0
+        dist = width + 1
+        if periodic:
+            for i in range(w - 1, -1, -1):
+                dist = 0 if src[base + i] else dist + 1
+        for i in range(nB - 1, -1, -1):
+            dist = 0 if src[base + i] else dist + 1
+            if dist <= width:
+                dst[base + i] = 1
+
+
+@njit(cache=True, parallel=True)
+def _band_copy(src, dst1, dst2, segs, chunks):
+    """``dst1 = dst2 = src`` on the band."""
+    for c in prange(chunks.shape[0] - 1):
+        for sg in range(chunks[c], chunks[c + 1]):
+            rb = segs[sg, 0]
+            m = segs[sg, 3]
+            dst1[rb:rb + m] = src[rb:rb + m]
+            dst2[rb:rb + m] = src[rb:rb + m]
+
+
+@njit(cache=True, parallel=True)
+def _band_axpy(y, x, dt, segs, chunks):
+    """x <- y + dt * x on the band."""
+    for c in prange(chunks.shape[0] - 1):
+        for sg in range(chunks[c], chunks[c + 1]):
+            rb = segs[sg, 0]
+            for i in range(segs[sg, 3]):
+                x[rb + i] = y[rb + i] + dt * x[rb + i]
+
+
+@njit(cache=True, parallel=True)
+def _band_post_step(new, old, obstacle, use_obstacle, hit, use_hit, t0, dt, segs, chunks):
+    """``solver._post_step`` on the band: obstacle, first-hitting time, largest change."""
+    nch = chunks.shape[0] - 1
+    change = np.zeros(max(nch, 1))
+    for c in prange(nch):
+        m = 0.0
+        for sg in range(chunks[c], chunks[c + 1]):
+            rb = segs[sg, 0]
+            for j in range(segs[sg, 3]):
+                i = rb + j
+                v = new[i]
+                if use_obstacle:
+                    o = -obstacle[i]
+                    if o > v:
+                        v = o
+                        new[i] = v
+                if use_hit and v <= 0.0 and hit[i] == np.inf:
+                    u = old[i]
+                    if u > 0.0:
+                        hit[i] = t0 + dt * (u / (u - v))
+                    else:
+                        hit[i] = t0
+                d = abs(v - old[i])
+                m = max(m, d)
+        change[c] = m
+    return change.max()
+
+
+@njit(cache=True, parallel=True)
+def _band_ranges(v, shape, periodic, dx, scheme, hw, eps, segs, chunks, lo_out, hi_out):
+    """Per work unit and axis, the (min, max) of both one-sided derivatives over the band."""
+    ndim = shape.shape[0]
+    for c in prange(chunks.shape[0] - 1):
+        idxs = np.empty(ndim, np.int64)
+        for k in range(ndim):
+            lo_out[c, k] = np.inf
+            hi_out[c, k] = -np.inf
+        for sg in range(chunks[c], chunks[c + 1]):
+            rb = segs[sg, 0]
+            rem = segs[sg, 1]
+            for k in range(ndim - 2, -1, -1):
+                idxs[k] = rem % shape[k]
+                rem //= shape[k]
+            for j in range(segs[sg, 3]):
+                idx = rb + j
+                idxs[ndim - 1] = segs[sg, 2] + j
+                stride = 1
+                for k in range(ndim - 1, -1, -1):
+                    g = stencils.gather(v, idx, stride, idxs[k], shape[k], periodic[k], hw)
+                    left, right = stencils.one_sided(g, 1.0 / dx[k], dx[k], scheme, eps[k])
+                    lo_out[c, k] = min(lo_out[c, k], left, right)
+                    hi_out[c, k] = max(hi_out[c, k], left, right)
+                    stride *= shape[k]
+
+
+def _chunks(lengths, units):
+    """Boundaries splitting segments of the given node counts into about ``units`` runs of
+    equal total length."""
+    n = lengths.size
+    if n == 0:
+        return np.zeros(1, dtype=np.int64)
+    cum = np.cumsum(lengths)
+    units = max(1, min(units, n))
+    targets = cum[-1] * np.arange(1, units, dtype=np.float64) / units
+    cuts = np.searchsorted(cum, targets, side="left") + 1
+    return np.unique(np.concatenate(([0], cuts, [n]))).astype(np.int64)
+
+
+class BandStepper(_Stepper):
+    """The solver's stepper restricted to a band of ``width`` cells around the zero level."""
+
+    def __init__(self, grid, dynamics, settings, mode, order=None, width=DEFAULT_WIDTH):
+        super().__init__(grid, dynamics, settings, mode, order=order)
+        self.width = int(width)
+        self.every = max(1, self.width - self.hw - 1)
+        ham, pb = dynamics.kernel_functions()
+        self.band = band_kernel(ham, pb, self.order, weno=self.code == 3, dmode=self.dmode)
+        self.segs = None
+        self.rebuilds = 0
+        self.since = 0
+        self.band_nodes = []
+
+    # ------------------------------------------------------------------ band
+    def _units(self):
+        return 16 * numba.get_num_threads()
+
+    def _full(self):
+        nB = self.internal_shape[-1]
+        nlines = int(np.prod(self.internal_shape[:-1], dtype=np.int64))
+        line = np.arange(nlines, dtype=np.int64)
+        segs = np.stack([line * nB, line, np.zeros_like(line), np.full_like(line, nB)], axis=1)
+        return np.ascontiguousarray(segs), _chunks(segs[:, 3], self._units())
+
+    def build(self, V):
+        """The band around the zero level of ``V`` (flat, internal order)."""
+        shape = self.internal_shape
+        segs, chunks = (self.segs, self.chunks) if self.segs is not None else self._full()
+        mark = np.zeros(V.size, dtype=np.uint8)
+        _front_marks(V, self.shape, self.periodic, segs, chunks, mark)
+        tmp = np.empty_like(mark)
+        nB = shape[-1]
+        _dilate_last(mark, tmp, nB, self.width, bool(self.periodic[-1]))
+        mark, tmp = tmp, mark
+        stride = nB
+        for k in range(len(shape) - 2, -1, -1):
+            n = shape[k]
+            _dilate_axis(mark, tmp, n, stride, V.size // (n * stride), self.width, bool(self.periodic[k]))
+            mark, tmp = tmp, mark
+            stride *= n
+        del tmp
+        new = _runs(mark, nB)
+        self.mask = mark
+        self.segs = new
+        self.chunks = _chunks(new[:, 3], self._units())
+        self.alpha_max = np.zeros((max(1, self.chunks.size - 1), self.grid.ndim))
+        self.rebuilds += 1
+        self.since = 0
+        self._band_bound = None
+        self.band_nodes.append(int(new[:, 3].sum()))
+
+    def start(self, V, bufs):
+        """Build the first band; the spare buffers start as copies of ``V`` (they must hold
+        the frozen values outside the band)."""
+        for b in bufs:
+            np.copyto(b, V)
+        self.build(V)
+
+    def after_step(self, V, bufs):
+        """Count the step; rebuild the band when due (the spare buffers get ``V``'s values
+        on the old band first, so all three agree outside the new one)."""
+        self.since += 1
+        if self.since >= self.every:
+            _band_copy(V, bufs[0], bufs[1], self.segs, self.chunks)
+            self.build(V)
+
+    # ------------------------------------------------------------------ stages
+    def rate(self, v, out, combine=False, y0=None, dt=0.0, a=0.0, b=0.0):
+        eps = self._eps(v)
+        if self.dmode == 1 or (self.dmode == 0 and self.bounds_depend_on_p):
+            nu = max(1, self.chunks.size - 1)
+            lo = np.empty((nu, self.grid.ndim))
+            hi = np.empty((nu, self.grid.ndim))
+            _band_ranges(v, self.shape, self.periodic, self.dx, self.code, self.hw, eps, self.segs, self.chunks,
+                         lo, hi)
+            plo, phi = lo.min(axis=0), hi.max(axis=0)
+        else:
+            plo = phi = self.no_range
+        self.band(v, v if y0 is None else y0, out, self.segs, self.chunks, self.shape, self.lo, self.dx,
+                  self.periodic, self.code, eps, plo, phi, self.params, self.clamp, combine, dt, a, b,
+                  self.alpha_max)
+        return float(np.dot(self.alpha_max.max(axis=0), self.inv_dx))
+
+    def step(self, V, bufs, dt_max):
+        K, Y = bufs
+        if self.fixed_bound and self._band_bound is not None:
+            # the bounds depend on x only and the band has not changed: the bound measured at
+            # the first step after the rebuild holds, so the first stage is fused with its RK update
+            bound = self._band_bound
+            dt = min(self.settings.cfl / bound if bound > 0 else np.inf, dt_max)
+            self.rate(V, K, True, V, dt, 0.0, 1.0)
+        else:
+            bound = self.rate(V, K)
+            self._band_bound = bound
+            dt = self.settings.cfl / bound if bound > 0 else np.inf
+            dt = min(dt, dt_max)
+            _band_axpy(V, K, dt, self.segs, self.chunks)
+        if self.rk_order == 1:
+            return K, dt, (V, Y)
+        if self.rk_order == 2:
+            self.rate(K, Y, True, V, dt, 0.5, 0.5)
+            return Y, dt, (K, V)
+        self.rate(K, Y, True, V, dt, 0.75, 0.25)
+        self.rate(Y, K, True, V, dt, 1.0 / 3.0, 2.0 / 3.0)
+        return K, dt, (V, Y)
+
+    def post_step(self, new, old, obst, use_obstacle, hit, use_hit, t0, dt):
+        return _band_post_step(new, old, obst, use_obstacle, hit, use_hit, t0, dt, self.segs, self.chunks)
+
+    # ------------------------------------------------------------------ output
+    def clamp_value(self, V):
+        inside = self.mask.view(np.bool_)
+        return float(np.abs(V[inside]).max()) if inside.any() else 0.0
+
+    def output(self, V, dtype=None):
+        """A grid-shaped copy of ``V`` with the nodes outside the band clamped to ``-c``
+        (inside) or ``+c`` (outside), ``c`` the largest ``|V|`` over the band."""
+        c = self.clamp_value(V)
+        flat = np.array(V, copy=True)
+        outside = self.mask == 0
+        flat[outside] = np.where(flat[outside] <= 0.0, -c, c)
+        return self.to_game(flat, dtype)
+
+    def metadata(self, V):
+        size = self.grid.size
+        nodes = np.array(self.band_nodes, dtype=np.float64)
+        return {"narrow_band": {
+            "width_cells": self.width,
+            "rebuild_every_steps": self.every,
+            "rebuilds": self.rebuilds,
+            "band_share_mean": float(nodes.mean() / size) if nodes.size else 0.0,
+            "band_share_max": float(nodes.max() / size) if nodes.size else 0.0,
+            "clamp_value": self.clamp_value(V),
+            "values_outside_band": "clamped to -clamp_value (inside, V <= 0) or +clamp_value: sign only",
+        }}
+
+    def warm_up(self):
+        """Compile (or load) the band kernels on a tiny grid of the same kind."""
+        from .grid import Grid
+
+        n = 2 * self.hw + 2
+        tiny = Grid(self.grid.lo, self.grid.hi, (n,) * self.grid.ndim, self.grid.periodic)
+        saved = dict(self.__dict__)
+        self._set_grid(tiny)
+        self.grid = tiny
+        self.segs = None
+        self.band_nodes = []
+        try:
+            v = np.linspace(-1.0, 1.0, tiny.size).astype(self.dtype)
+            bufs = (np.empty_like(v), np.empty_like(v))
+            self.start(v, bufs)
+            new, _dt, spare = self.step(v, bufs, 1e-3)
+            hit = np.full(v.size, np.inf)
+            self.post_step(new, v, v, True, hit, True, 0.0, 1e-3)
+            self.post_step(new, v, v, False, hit, False, 0.0, 1e-3)
+            self.since = self.every
+            self.after_step(new, spare)
+            self.output(new)
+        finally:
+            self.__dict__.update(saved)
+

@@ -1,0 +1,265 @@
+"""Narrow-band solves (hjreach.narrow_band) against dense ones.
+
+The band kernel is checked to give the dense kernel's rate node for node when the band is
+the whole grid (every scheme of the registry, every Lax-Friedrichs variant), and narrow-band
+solves are checked to agree with dense ones in sign away from the front: BRS and BRT, with
+an obstacle, with the first-hitting-time map, 2-D and 3-D, both frames of the two-cars
+game.  Nothing here is timed.
+"""
+import numpy as np
+import pytest
+from scipy import ndimage
+
+import hjreach
+from hjreach import stencils
+from hjreach.narrow_band import BandStepper, min_width
+from hjreach.solver import DISSIPATIONS, _Stepper, internal_order
+from hjreach.targets import ball, box
+from tests.exact_dynamics import ExpandingFront, Rotation, Translation
+
+
+def _near_front(value, periodic):
+    """Nodes within one cell (Chebyshev, index space) of a node of the other sign."""
+    inside = (value <= 0).astype(np.uint8)
+    hi = inside.copy()
+    lo = inside.copy()
+    for k, per in enumerate(periodic):
+        mode = "wrap" if per else "nearest"
+        hi = ndimage.maximum_filter1d(hi, 3, axis=k, mode=mode)
+        lo = ndimage.minimum_filter1d(lo, 3, axis=k, mode=mode)
+    return hi != lo
+
+
+def _check_against_dense(dense, band, periodic, share_below=0.9):
+    meta = band.metadata["narrow_band"]
+    assert meta["band_share_mean"] < share_below, meta  # the band really was narrow
+    far = ~_near_front(dense.value, periodic)
+    inside_d, inside_b = dense.value <= 0, band.value <= 0
+    assert np.array_equal(inside_d[far], inside_b[far])
+    assert np.mean(inside_d == inside_b) >= 0.999
+    # outside the band: clamped to +/- clamp_value
+    c = meta["clamp_value"]
+    clamped = np.isclose(np.abs(band.value), c)
+    assert clamped.mean() > 1 - meta["band_share_max"] - 1e-9
+    if dense.hit_time is not None:
+        fd, fb = np.isfinite(dense.hit_time), np.isfinite(band.hit_time)
+        assert np.array_equal(fd[far], fb[far])
+        both = fd & fb
+        dt = dense.metadata["dt_max"]
+        assert np.abs(dense.hit_time[both] - band.hit_time[both]).max() <= 3 * dt
+
+
+# ---------------------------------------------------------------------------- settings
+def test_band_width_is_checked():
+    assert hjreach.SolverSettings(narrow_band=5).narrow_band == 5
+    assert min_width("weno5") == 5 and min_width("upwind1") == 3
+    for bad in (4, 0, True, 7.5, "8"):
+        with pytest.raises(ValueError, match="narrow_band"):
+            hjreach.SolverSettings(narrow_band=bad)
+    assert hjreach.SolverSettings(scheme="upwind1", narrow_band=3).narrow_band == 3
+
+
+# ---------------------------------------------------------------------------- the band kernel
+def _air3d(n, frame="evader"):
+    from games.presets import get_preset
+
+    name = "air3d" if frame == "evader" else "two-cars-fig6.3"
+    grid, dyn, target, _horizon = get_preset(name).replace(shape=(n, n, n)).build()
+    return grid, dyn, target
+
+
+CASES = [(s, "global") for s in stencils.SCHEMES] + [("weno5", d) for d in DISSIPATIONS if d != "global"]
+
+
+@pytest.mark.parametrize("scheme,dissipation", CASES)
+def test_whole_grid_band_equals_dense_stage(scheme, dissipation):
+    """With a band covering the grid, one stage (rate and RK combination) and its CFL bound
+    are the dense kernel's, node for node."""
+    grid, dyn, target = _air3d(11)
+    settings = hjreach.SolverSettings(scheme=scheme, dissipation=dissipation)
+    order = internal_order(grid)
+    dense = _Stepper(grid, dyn, settings, "brt", order=order)
+    band = BandStepper(grid, dyn, settings, "brt", order=order, width=100)
+    rng = np.random.default_rng(3)
+    V = dense.to_internal(target) + 0.05 * rng.standard_normal(grid.size)
+    bufs = (np.empty_like(V), np.empty_like(V))
+    band.start(V, bufs)
+    assert band.segs[:, 3].sum() == grid.size
+    for combine in (False, True):
+        out_d, out_b = np.empty_like(V), np.empty_like(V)
+        y0 = V[::-1].copy()
+        kw = {"combine": combine, "y0": y0, "dt": 0.01, "a": 0.25, "b": 0.75} if combine else {}
+        if dense.fixed_bound:
+            dense.kernel(V, y0 if combine else V, out_d, dense.shape, dense.lo, dense.dx, dense.periodic,
+                         dense.code, dense._eps(V), dense.no_range, dense.no_range, dense.params, True, combine,
+                         0.01, 0.25, 0.75, dense.kblk, dense.nblk, dense.alpha_max)
+            bound_d = dense.cfl_bound()
+        else:
+            bound_d = dense.rate(V, out_d, **kw)
+        bound_b = band.rate(V, out_b, **kw)
+        np.testing.assert_allclose(out_b, out_d, rtol=1e-12, atol=1e-12)
+        assert bound_b == pytest.approx(bound_d, rel=1e-12)
+
+
+def test_band_kernel_in_four_dimensions():
+    """Index decoding with two axes above the (A, B) plane: whole-grid band = dense."""
+    from bench.car4d import DOMAIN, Car4D
+    from bench.car4d import target as car_target
+
+    grid = hjreach.Grid(DOMAIN[0], DOMAIN[1], (9, 8, 9, 10), DOMAIN[2])
+    dyn = Car4D()
+    settings = hjreach.SolverSettings()
+    order = internal_order(grid)
+    dense = _Stepper(grid, dyn, settings, "brt", order=order)
+    band = BandStepper(grid, dyn, settings, "brt", order=order, width=100)
+    V = dense.to_internal(car_target(grid.coordinates()))
+    band.start(V, (np.empty_like(V), np.empty_like(V)))
+    out_d, out_b = np.empty_like(V), np.empty_like(V)
+    bd, bb = dense.rate(V, out_d), band.rate(V, out_b)
+    np.testing.assert_allclose(out_b, out_d, rtol=1e-12, atol=1e-12)
+    assert bb == pytest.approx(bd, rel=1e-12)
+
+
+def _axis_front(value, periodic):
+    """Nodes with an axis neighbour of the other sign (numpy reference)."""
+    inside = value <= 0
+    front = np.zeros_like(inside)
+    for k, per in enumerate(periodic):
+        for shift in (1, -1):
+            other = np.roll(inside, shift, axis=k)
+            differ = other != inside
+            if not per:
+                edge = [slice(None)] * inside.ndim
+                edge[k] = 0 if shift == 1 else -1
+                differ[tuple(edge)] = False
+            front |= differ
+    return front
+
+
+def test_band_is_the_front_dilated_by_the_width():
+    g = hjreach.Grid((-1, -1), (1, 1), (61, 61), periodic=(True, False))
+    V = ball(g, (0.6, 0.0), 0.5)  # crosses the periodic seam of axis 0
+    st = BandStepper(g, ExpandingFront(1.0), hjreach.SolverSettings(), "brt", order=internal_order(g), width=6)
+    flat = st.to_internal(V)
+    st.start(flat, (np.empty_like(flat), np.empty_like(flat)))
+    mask = st.mask.reshape(st.internal_shape).astype(bool)
+    front = _axis_front(V, g.periodic)
+    # Chebyshev dilation by 6 cells, axis 0 wrapped
+    expect = ndimage.maximum_filter1d(front.astype(np.uint8), 13, axis=0, mode="wrap")
+    expect = ndimage.maximum_filter1d(expect, 13, axis=1, mode="constant").astype(bool)
+    assert front.any() and np.array_equal(mask, expect)
+    # the segments are exactly the mask's runs along the last axis
+    assert st.segs[:, 3].sum() == mask.sum()
+    assert np.all(st.segs[:, 0] == st.segs[:, 1] * 61 + st.segs[:, 2])
+
+
+# ---------------------------------------------------------------------------- solves
+@pytest.fixture(scope="module")
+def hc_pair():
+    from games.presets import get_preset
+
+    sc = get_preset("hc-whole-plane").replace(shape=(81, 81), lo=(-6.0, -6.0), hi=(6.0, 6.0))
+    grid, dyn, target, _ = sc.build()
+    out = {}
+    for w in (None, 6):
+        out[w] = hjreach.solve(grid, dyn, target, 2.0, settings=hjreach.SolverSettings(narrow_band=w),
+                               hitting_time=True)
+    return grid, out
+
+
+def test_hc_tube_with_hitting_time(hc_pair):
+    grid, out = hc_pair
+    _check_against_dense(out[None], out[6], grid.periodic)
+    assert "narrow_band" not in out[None].metadata
+
+
+def test_translation_set_brs_and_exact():
+    """BRS of a rigid translation: sign as the dense solve with a narrow band (7 cells); with
+    12 cells the value near the front is as accurate as the dense one.  (A narrower band
+    feeds the frozen values at its trailing edge into the band: under transport the error
+    they carry stays at their own level, but dissipation spreads it a few cells.)"""
+    g = hjreach.Grid((-1, -1), (1, 1), (61, 61), periodic=(True, True))
+    target = ball(g, (-0.3, 0.0), 0.3)
+    dense = hjreach.solve(g, Translation((1.0, 0.5)), target, 0.6, mode="brs")
+    exact = ball(g, (0.3, 0.3), 0.3)
+    near = np.abs(exact) < 0.05
+    err_dense = np.abs(dense.value - exact)[near].max()
+    assert err_dense < 5e-3
+    for width, share in ((7, 0.7), (12, 0.95)):
+        band = hjreach.solve(g, Translation((1.0, 0.5)), target, 0.6, mode="brs",
+                             settings=hjreach.SolverSettings(narrow_band=width))
+        _check_against_dense(dense, band, g.periodic, share_below=share)
+    err_band = np.abs(band.value - exact)[near].max()
+    assert err_band <= 1.01 * err_dense + 1e-6
+
+
+def test_obstacle_tube():
+    g = hjreach.Grid((-1.0, -1.0), (3.0, 1.0), (81, 41))
+    x, y = g.coordinates()
+    target = ball(g, (0.0, 0.0), 0.3)
+    wall = box(g, (0.9, -0.5), (1.1, 0.5))
+    dense = hjreach.solve(g, Translation((1.0, 0.0)), target, 2.0, obstacle=wall, hitting_time=True)
+    band = hjreach.solve(g, Translation((1.0, 0.0)), target, 2.0, obstacle=wall, hitting_time=True,
+                         settings=hjreach.SolverSettings(narrow_band=6))
+    _check_against_dense(dense, band, g.periodic)
+    behind = (x > 1.3) & (x < 1.8) & (np.abs(y) < 0.2)
+    assert np.all(band.value[behind] > 0) and np.all(band.value[wall < 0] > 0)
+
+
+def test_rotation_set_keep_all():
+    g = hjreach.Grid((-1, -1), (1, 1), (61, 61))
+    target = ball(g, (0.5, 0.0), 0.25)
+    kw = {"mode": "brs", "times": [np.pi / 4], "keep": "all"}
+    dense = hjreach.solve(g, Rotation(1.0), target, np.pi / 2, **kw)
+    band = hjreach.solve(g, Rotation(1.0), target, np.pi / 2, settings=hjreach.SolverSettings(narrow_band=6), **kw)
+    _check_against_dense(dense, band, g.periodic)
+    for vd, vb in zip(dense.values, band.values):
+        far = ~_near_front(vd, g.periodic)
+        assert np.array_equal((vd <= 0)[far], (vb <= 0)[far])
+
+
+@pytest.mark.parametrize("frame", ["evader", "pursuer"])
+def test_two_cars_tube_both_frames(frame):
+    grid, dyn, target = _air3d(31, frame)
+    settings = hjreach.SolverSettings(narrow_band=6)
+    dense = hjreach.solve(grid, dyn, target, 1.0, hitting_time=True)
+    band = hjreach.solve(grid, dyn, target, 1.0, hitting_time=True, settings=settings)
+    _check_against_dense(dense, band, grid.periodic, share_below=0.95)
+    assert band.metadata["narrow_band"]["rebuilds"] > 1
+
+
+# ---------------------------------------------------------------------------- refusals
+def test_value_readers_refuse_clamped_values(hc_pair, tmp_path):
+    from hjreach.compare import compare_results
+    from hjreach.matlab import export_mat
+    from hjreach.mesh import export_zero_set
+
+    _, out = hc_pair
+    band = out[6]
+    with pytest.raises(ValueError, match="narrow-band"):
+        export_mat(band, tmp_path / "v.mat")
+    with pytest.raises(ValueError, match="narrow-band"):
+        export_zero_set(band, tmp_path / "c.csv", level=0.5)
+    summary = export_zero_set(band, tmp_path / "c.csv")
+    assert summary.contours >= 1
+    with pytest.raises(ValueError, match="narrow-band"):
+        compare_results(out[None], band, level=-0.2)
+    comp = compare_results(out[None], band)
+    assert comp.sign_agreement >= 0.999 and any("narrow-band" in n for n in comp.notes)
+    # the metadata survives a round trip through the file
+    path = band.save(tmp_path / "band.npz")
+    again = hjreach.Result.load(path)
+    with pytest.raises(ValueError, match="narrow-band"):
+        export_mat(again, tmp_path / "w.mat")
+
+
+def test_cli_option(tmp_path, capsys):
+    import cli
+
+    assert cli.main(["solve", "hc-whole-plane", "--grid", "41", "--horizon", "0.5", "--out",
+                     str(tmp_path / "r.npz"), "--narrow-band", "3", "--quiet"]) != 0
+    assert "--narrow-band" in capsys.readouterr().err
+    assert cli.main(["solve", "hc-whole-plane", "--grid", "41", "--horizon", "0.5", "--out",
+                     str(tmp_path / "r.npz"), "--narrow-band", "--quiet"]) == 0
+    r = hjreach.Result.load(tmp_path / "r.npz")
+    assert r.metadata["narrow_band"]["width_cells"] == 10
