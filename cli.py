@@ -287,7 +287,9 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
     p.add_argument("--domain", type=parse_domain,
                    help="LO:HI per axis, e.g. --domain=-6:20,-10:10,0:2pi (use '=' when LO is negative)")
     p.add_argument("--horizon", type=positive("--horizon"), help=horizon_help)
-    p.add_argument("--scheme", choices=list(hjreach.SCHEMES), help="spatial scheme")
+    p.add_argument("--scheme", choices=list(hjreach.SCHEME_REGISTRY),
+                   help="spatial scheme: " + "; ".join(f"{s.name}: {s.description}"
+                                                      for s in hjreach.SCHEME_REGISTRY.values()))
     p.add_argument("--rk", type=int, choices=[1, 2, 3], help="TVD Runge-Kutta order")
     p.add_argument("--cfl", type=positive("--cfl"), help="CFL number in (0, 1]")
 

@@ -16,11 +16,12 @@ from . import targets  # noqa: E402
 from .dynamics import Dynamics  # noqa: E402
 from .grid import Grid  # noqa: E402
 from .result import Result, ResultFileError, atomic_write, boundary_touch  # noqa: E402
-from .solver import DISSIPATIONS, MODES, TIME_INTEGRATORS, SolverSettings, solve  # noqa: E402
-from .stencils import SCHEMES, derivatives  # noqa: E402
+from .solver import DISSIPATIONS, MODES, TIME_INTEGRATORS, Dissipation, SolverSettings, solve  # noqa: E402
+from .stencils import SCHEME_REGISTRY, SCHEMES, Scheme, derivatives  # noqa: E402
 
 __all__ = [
     "Grid", "Dynamics", "SolverSettings", "solve", "Result", "ResultFileError", "atomic_write",
-    "boundary_touch", "targets", "derivatives", "SCHEMES", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES",
+    "boundary_touch", "targets", "derivatives", "SCHEMES", "SCHEME_REGISTRY", "Scheme", "TIME_INTEGRATORS",
+    "DISSIPATIONS", "Dissipation", "MODES",
     "__version__",
 ]

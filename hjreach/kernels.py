@@ -48,13 +48,41 @@ internal axis) is hoisted out of the loop.
 """
 from __future__ import annotations
 
+import enum
 import inspect
 import os
 
 from . import stencils
 from .codegen import load_generated_module, source_hash
 
-__all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION"]
+__all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION", "Dissipation"]
+
+
+class Dissipation(enum.IntEnum):
+    """Lax-Friedrichs dissipation variants, as named in ToolboxLS.
+
+    ``GLOBAL``: the bound ``alpha_i`` maximised over the costate range of the whole grid (it
+    still varies with the state ``x``); ``LOCAL``: over the node's own one-sided derivatives
+    along axis ``i`` and the global range along the others; ``LOCALLOCAL``: over the node's
+    own derivatives along every axis.  The integer value is what the generated kernels are
+    specialised on.
+    """
+
+    GLOBAL = 0
+    LOCAL = 1
+    LOCALLOCAL = 2
+
+    @property
+    def label(self) -> str:
+        """The user-facing name (``SolverSettings(dissipation=...)``)."""
+        return self.name.lower()
+
+    @classmethod
+    def from_label(cls, label) -> "Dissipation":
+        for d in cls:
+            if d.label == label:
+                return d
+        raise ValueError(f"dissipation must be one of {', '.join(d.label for d in cls)}, got {label!r}")
 
 # Numba's OpenMP threading layer (GNU libgomp on Linux) decides how a worker thread waits
 # between parallel regions: spinning (``OMP_WAIT_POLICY=ACTIVE``), sleeping at once
@@ -191,10 +219,10 @@ def node_loop_lines(order, dmode, track, left, right, base, offset, count):
     for k in r:
         body += [f"L{k} = {left[k]}", f"R{k} = {right[k]}"]
     body.append(f"h = _ham(({xs},), ({game([f'0.5 * (L{k} + R{k})' for k in r])},), params)")
-    if dmode == 0:
+    if dmode == Dissipation.GLOBAL:
         alpha = [f"al = _pb(({xs},), ({game([f'plo{k}' for k in r])},), ({game([f'phi{k}' for k in r])},), "
                  f"params)"] + [f"a{k} = al[{order[k]}]" for k in r]
-    elif dmode == 2:
+    elif dmode == Dissipation.LOCALLOCAL:
         alpha = [f"al = _pb(({xs},), ({game([f'min(L{k}, R{k})' for k in r])},), "
                  f"({game([f'max(L{k}, R{k})' for k in r])},), params)"] + [f"a{k} = al[{order[k]}]" for k in r]
     else:
@@ -328,7 +356,7 @@ def _source(ham, pb, order, weno, dmode, track):
     head = _HEADER.format(version=KERNEL_VERSION, ham_mod=ham.__module__, ham_name=ham.__name__,
                           pb_mod=pb.__module__, pb_name=pb.__name__, ndim=ndim, order=tuple(order),
                           variant=f"{'WENO5' if weno else 'generic'} scheme, dissipation "
-                                  f"{('global', 'local', 'locallocal')[dmode]}, "
+                                  f"{Dissipation(dmode).label}, "
                                   f"{'tracked' if track else 'fixed'} CFL bound")
     return head + "\n".join(st + bd) + "\n"
 
@@ -350,12 +378,13 @@ def _module(ham, pb, order, weno, dmode, track):
     order = tuple(int(k) for k in order)
     if sorted(order) != list(range(len(order))):
         raise ValueError(f"order must be a permutation of 0..{len(order) - 1}, got {order}")
-    if dmode not in (0, 1, 2):
-        raise ValueError(f"dmode must be 0, 1 or 2, got {dmode!r}")
-    weno, track = bool(weno), bool(track) or dmode != 0
+    if dmode not in tuple(Dissipation):
+        raise ValueError(f"dmode must be one of {[int(d) for d in Dissipation]}, got {dmode!r}")
+    dmode = Dissipation(dmode)
+    weno, track = bool(weno), bool(track) or dmode != Dissipation.GLOBAL
     src = _source(ham, pb, order, weno, dmode, track)
     deps = (source_hash(ham.py_func), source_hash(pb.py_func), source_hash(stencils))
-    tag = "".join(str(k) for k in order) + ("w" if weno else "g") + str(dmode) + ("t" if track else "f")
+    tag = "".join(str(k) for k in order) + ("w" if weno else "g") + str(int(dmode)) + ("t" if track else "f")
     return load_generated_module(f"stage{len(order)}d_{tag}", src, deps)
 
 

@@ -50,7 +50,7 @@ from numba import njit, prange
 
 from . import stencils
 from .codegen import load_generated_module, source_hash
-from .kernels import KERNEL_VERSION, _check_kernel_function, _indent, node_loop_lines
+from .kernels import KERNEL_VERSION, Dissipation, _check_kernel_function, _indent, node_loop_lines
 from .solver import _Stepper
 
 __all__ = ["DEFAULT_WIDTH", "BandStepper", "band_kernel", "is_narrow_band", "min_width", "refuse_values", "require_sign_only"]
@@ -62,7 +62,7 @@ DEFAULT_WIDTH = 10
 def min_width(scheme):
     """Smallest band half-width (cells) for a scheme: its stencil half-width plus two, so
     the band is rebuilt at least every step."""
-    return stencils.HALF_WIDTH[scheme] + 2
+    return stencils.get_scheme(scheme).half_width + 2
 
 
 def is_narrow_band(result) -> bool:
@@ -149,7 +149,7 @@ def _band_source(ham, pb, order, weno, dmode):
     head = _HEADER.format(version=KERNEL_VERSION, ham_mod=ham.__module__, ham_name=ham.__name__,
                           pb_mod=pb.__module__, pb_name=pb.__name__, ndim=ndim, order=tuple(order),
                           variant=f"{'WENO5' if weno else 'generic'} scheme, dissipation "
-                                  f"{('global', 'local', 'locallocal')[dmode]}")
+                                  f"{Dissipation(dmode).label}")
     return head + "\n".join(lines) + "\n"
 
 
@@ -159,11 +159,12 @@ def band_kernel(ham, pb, order, *, weno=True, dmode=0):
     _check_kernel_function(ham, "hamiltonian")
     _check_kernel_function(pb, "partial_bounds")
     order = tuple(int(k) for k in order)
-    if dmode not in (0, 1, 2):
-        raise ValueError(f"dmode must be 0, 1 or 2, got {dmode!r}")
+    if dmode not in tuple(Dissipation):
+        raise ValueError(f"dmode must be one of {[int(d) for d in Dissipation]}, got {dmode!r}")
+    dmode = Dissipation(dmode)
     src = _band_source(ham, pb, order, bool(weno), dmode)
     deps = (source_hash(ham.py_func), source_hash(pb.py_func), source_hash(stencils))
-    tag = "".join(str(k) for k in order) + ("w" if weno else "g") + str(dmode)
+    tag = "".join(str(k) for k in order) + ("w" if weno else "g") + str(int(dmode))
     return load_generated_module(f"band{len(order)}d_{tag}", src, deps).band_stage
 
 
@@ -409,7 +410,7 @@ class BandStepper(_Stepper):
         self.width = int(width)
         self.every = max(1, self.width - self.hw - 1)
         ham, pb = dynamics.kernel_functions()
-        self.band = band_kernel(ham, pb, self.order, weno=self.code == 3, dmode=self.dmode)
+        self.band = band_kernel(ham, pb, self.order, weno=self.scheme.weno_kernel, dmode=self.dmode)
         self.segs = None
         self.rebuilds = 0
         self.since = 0
@@ -471,7 +472,7 @@ class BandStepper(_Stepper):
     # ------------------------------------------------------------------ stages
     def rate(self, v, out, combine=False, y0=None, dt=0.0, a=0.0, b=0.0):
         eps = self._eps(v)
-        if self.dmode == 1 or (self.dmode == 0 and self.bounds_depend_on_p):
+        if self.needs_ranges:
             nu = max(1, self.chunks.size - 1)
             lo = np.empty((nu, self.grid.ndim))
             hi = np.empty((nu, self.grid.ndim))
@@ -554,7 +555,7 @@ class BandStepper(_Stepper):
             bufs = (np.empty_like(v), np.empty_like(v))
             self.start(v, bufs)
             new, _dt, spare = self.step(v, bufs, 1e-3)
-            hit = np.full(v.size, np.inf)
+            hit = np.full(v.size, np.inf, dtype=self.dtype)
             self.post_step(new, v, v, True, hit, True, 0.0, 1e-3)
             self.post_step(new, v, v, False, hit, False, 0.0, 1e-3)
             self.since = self.every

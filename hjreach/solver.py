@@ -22,16 +22,16 @@ from numba import njit, prange
 from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
-from .kernels import bound_kernel, stage_kernel
+from .kernels import Dissipation, bound_kernel, stage_kernel
 from .result import Result
 
-__all__ = ["SolverSettings", "solve", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES"]
+__all__ = ["SolverSettings", "solve", "TIME_INTEGRATORS", "DISSIPATIONS", "Dissipation", "MODES"]
 
 #: Registry of TVD Runge-Kutta integrators (Shu-Osher form): name -> order.
 TIME_INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3}
-#: Lax-Friedrichs dissipation variants: global (GLF), local in the derivative's own axis
-#: (LLF), local in every axis (LLLF), as named in ToolboxLS.
-DISSIPATIONS = {"global": 0, "local": 1, "locallocal": 2}
+#: Lax-Friedrichs dissipation variants (:class:`hjreach.kernels.Dissipation`): global (GLF),
+#: local in the derivative's own axis (LLF), local in every axis (LLLF), as named in ToolboxLS.
+DISSIPATIONS = {d.label: d for d in Dissipation}
 MODES = ("brt", "brs")
 DTYPES = ("float64", "float32")
 _STEP_LIMIT = 10_000_000
@@ -45,7 +45,7 @@ def _choice(name, value, allowed):
 def _check_band(width, scheme):
     if width is None:
         return
-    low = stencils.HALF_WIDTH[scheme] + 2
+    low = stencils.get_scheme(scheme).half_width + 2
     if isinstance(width, bool) or not isinstance(width, (int, np.integer)) or width < low:
         raise ValueError(f"narrow_band must be None or a whole number of cells >= {low} for scheme "
                          f"{scheme!r} (stencil half-width + 2), got {width!r}")
@@ -85,7 +85,7 @@ class SolverSettings:
     narrow_band: int | None = None
 
     def __post_init__(self):
-        _choice("scheme", self.scheme, tuple(stencils.SCHEMES))
+        _choice("scheme", self.scheme, tuple(stencils.SCHEME_REGISTRY))
         _choice("time_integrator", self.time_integrator, tuple(TIME_INTEGRATORS))
         _choice("dissipation", self.dissipation, tuple(DISSIPATIONS))
         _choice("dtype", self.dtype, DTYPES)
@@ -148,6 +148,22 @@ def _post_step(new, old, obstacle, use_obstacle, hit, use_hit, t0, dt):
     return change.max()
 
 
+@njit(cache=True, parallel=True)
+def _apply_obstacle(v, obstacle):
+    """v <- max(v, -obstacle) in place (no temporary of the grid's size)."""
+    for i in prange(v.size):
+        o = -obstacle[i]
+        if o > v[i]:
+            v[i] = o
+
+
+@njit(cache=True, parallel=True)
+def _init_hit(v, hit):
+    """First-hitting time at tau = 0: 0 inside the target, infinity elsewhere."""
+    for i in prange(v.size):
+        hit[i] = 0.0 if v[i] <= 0.0 else np.inf
+
+
 # ---------------------------------------------------------------------------- validation
 def _check_array(name, arr, grid):
     arr = np.asarray(arr)
@@ -199,7 +215,7 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
         raise ValueError(f"horizon must be a number > 0, got {horizon!r}") from None
     if not (math.isfinite(horizon) and horizon > 0):
         raise ValueError(f"horizon must be a finite number > 0, got {horizon}")
-    hw = stencils.HALF_WIDTH[settings.scheme]
+    hw = stencils.get_scheme(settings.scheme).half_width
     for k, n in enumerate(grid.shape):
         if n < 2 * hw + 1:
             raise ValueError(f"grid axis {k} has {n} points but scheme {settings.scheme!r} needs at least "
@@ -262,14 +278,19 @@ class _Stepper:
         self.inverse = tuple(int(k) for k in np.argsort(self.order))
         self.params = dynamics.params
         self.bounds_depend_on_p = bool(dynamics.bounds_depend_on_p)
-        self.code, self.hw, _ = stencils.SCHEMES[settings.scheme]
-        self.dmode = DISSIPATIONS[settings.dissipation]
+        self.scheme = stencils.get_scheme(settings.scheme)
+        self.code, self.hw = self.scheme.code, self.scheme.half_width
+        self.dmode = Dissipation.from_label(settings.dissipation)
         self.clamp = mode == "brt"
         self.rk_order = TIME_INTEGRATORS[settings.time_integrator]
         # the CFL bound is known up front when the dissipation does not depend on V
-        self.fixed_bound = self.dmode == 0 and not self.bounds_depend_on_p
+        self.fixed_bound = self.dmode == Dissipation.GLOBAL and not self.bounds_depend_on_p
+        # the derivative ranges over the grid enter the bounds (local LF, or bounds that
+        # depend on the costate under global LF)
+        self.needs_ranges = self.dmode == Dissipation.LOCAL or (self.dmode == Dissipation.GLOBAL
+                                                                and self.bounds_depend_on_p)
         ham, pb = dynamics.kernel_functions()
-        self.kernel = stage_kernel(ham, pb, grid.ndim, self.order, weno=self.code == 3, dmode=self.dmode,
+        self.kernel = stage_kernel(ham, pb, grid.ndim, self.order, weno=self.scheme.weno_kernel, dmode=self.dmode,
                                    track=not self.fixed_bound)
         self.bound_kernel = bound_kernel(ham, pb, grid.ndim, self.order) if self.fixed_bound else None
         self._set_grid(grid)
@@ -301,7 +322,7 @@ class _Stepper:
 
     # ------------------------------------------------------------------ stages
     def _eps(self, flat):
-        if self.code == 3 and self.settings.weno_epsilon == "global":
+        if self.scheme.weno_kernel and self.settings.weno_epsilon == "global":
             spacing = tuple(float(d) for d in self.dx)
             return stencils.weno_global_eps(flat.reshape(self.internal_shape), spacing, tuple(self.periodic))
         return np.full(self.grid.ndim, -1.0)
@@ -318,7 +339,7 @@ class _Stepper:
         """One stage: rate (or RK combination) of ``v`` into ``out``; returns the CFL bound
         ``sum_i max alpha_i / dx_i``."""
         eps = self._eps(v)
-        if self.dmode == 1 or (self.dmode == 0 and self.bounds_depend_on_p):
+        if self.needs_ranges:
             plo, phi = stencils.derivative_ranges(v, self.shape, self.periodic, self.dx, self.code, self.hw, eps)
         else:
             plo = phi = self.no_range
@@ -384,7 +405,9 @@ class _Stepper:
             if self.fixed_bound:
                 self.rate(v, bufs[0])  # the unfused first stage, used by tests and diagnostics
             new, dt, _ = self.step(v, bufs, 1e-3)
-            hit = np.full(v.size, np.inf)
+            hit = np.full(v.size, np.inf, dtype=self.dtype)
+            _init_hit(v, hit)
+            _apply_obstacle(new, v)
             _post_step(new, v, v, True, hit, True, 0.0, 1e-3)
             _post_step(new, v, v, False, hit, False, 0.0, 1e-3)
         finally:
@@ -454,11 +477,11 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     bufs = (np.empty_like(V), np.empty_like(V))
     obst = stepper.to_internal(obstacle) if obstacle is not None else V[:1]
     if obstacle is not None:
-        np.maximum(V, -obst, out=V)
+        _apply_obstacle(V, obst)
     hit = None
-    if hitting_time:
-        hit = np.full(V.size, np.inf)
-        hit[V <= 0] = 0.0
+    if hitting_time:  # stored like the values (float32 storage: float32 times)
+        hit = np.empty(V.size, dtype=stepper.dtype)
+        _init_hit(V, hit)
     hit_arg = hit if hit is not None else np.empty(1)
     stepper.start(V, bufs)
     kept = [stepper.output(V)] if keep == "all" else []

@@ -26,28 +26,67 @@ The functions here are numba kernels used by the generated solver kernel and by
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
 
-__all__ = ["SCHEMES", "HALF_WIDTH", "scheme_code", "derivatives", "weno_global_eps"]
+__all__ = ["SCHEMES", "SCHEME_REGISTRY", "Scheme", "get_scheme", "HALF_WIDTH", "scheme_code", "derivatives",
+           "weno_global_eps"]
 
-#: Registry of spatial schemes: name -> (code passed to kernels, stencil half-width, order).
-SCHEMES = {
-    "upwind1": (0, 1, 1),
-    "eno2": (1, 2, 2),
-    "eno3": (2, 3, 3),
-    "weno5": (3, 3, 5),
-}
-HALF_WIDTH = {name: hw for name, (_, hw, _) in SCHEMES.items()}
+
+@dataclass(frozen=True)
+class Scheme:
+    """A spatial scheme for the one-sided derivatives.
+
+    ``name`` is what users write (``SolverSettings(scheme=...)``, ``--scheme``, the TOML
+    ``scheme`` key); ``code`` is the integer the numba kernels branch on (:func:`one_sided`);
+    ``half_width`` the stencil half-width (nodes each side, so an axis needs ``2 hw + 1``
+    nodes); ``order`` the formal order of accuracy on smooth data (the order tests check
+    0.9 times it); ``kernel`` which body the generated stage kernel uses: ``"weno5"``
+    (interfaces shared between neighbouring nodes) or ``"generic"`` (node by node through
+    :func:`one_sided`).
+    """
+
+    name: str
+    code: int
+    half_width: int
+    order: int
+    kernel: str
+    description: str
+
+    @property
+    def weno_kernel(self) -> bool:
+        """Whether the generated kernels use the WENO5 interface-sharing body."""
+        return self.kernel == "weno5"
+
+
+UPWIND1 = Scheme("upwind1", 0, 1, 1, "generic", "first-order upwind differences")
+ENO2 = Scheme("eno2", 1, 2, 2, "generic", "second-order ENO (Osher & Fedkiw 3.3)")
+ENO3 = Scheme("eno3", 2, 3, 3, "generic", "third-order ENO (Osher & Fedkiw 3.3)")
+WENO5 = Scheme("weno5", 3, 3, 5, "weno5", "fifth-order WENO (Jiang & Peng; Osher & Fedkiw 3.4)")
+#: The registry of spatial schemes: name -> :class:`Scheme`.  The CLI's ``--scheme``
+#: choices, the scenario files' ``scheme`` key, :class:`hjreach.SolverSettings` and the
+#: order and kernel-equivalence tests all read this.
+SCHEME_REGISTRY = {s.name: s for s in (UPWIND1, ENO2, ENO3, WENO5)}
+#: name -> (code, half-width, order): the registry as plain tuples.
+SCHEMES = {s.name: (s.code, s.half_width, s.order) for s in SCHEME_REGISTRY.values()}
+HALF_WIDTH = {s.name: s.half_width for s in SCHEME_REGISTRY.values()}
+_UPWIND1, _ENO2, _WENO5 = UPWIND1.code, ENO2.code, WENO5.code  # numba reads module globals as constants
+
+
+def get_scheme(name: str) -> Scheme:
+    """The registered scheme called ``name`` (ValueError naming the choices otherwise)."""
+    try:
+        return SCHEME_REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"scheme must be one of {', '.join(SCHEME_REGISTRY)}, got {name!r}") from None
 
 
 def scheme_code(name: str) -> int:
-    try:
-        return SCHEMES[name][0]
-    except KeyError:
-        raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {name!r}") from None
+    return get_scheme(name).code
 
 
 @njit(cache=True)
@@ -116,12 +155,12 @@ def _weno_side(v1, v2, v3, v4, v5, eps_global):
 def one_sided(g, inv_dx, dx, scheme, eps_global):
     """Left and right derivatives at the centre of the 7-value stencil ``g``.
 
-    ``scheme``: 0 upwind1, 1 eno2, 2 eno3, 3 weno5.  ``eps_global < 0`` selects the local
+    ``scheme``: a :class:`Scheme`'s ``code`` (see :data:`SCHEME_REGISTRY`).  ``eps_global < 0`` selects the local
     WENO5 epsilon.
     """
-    if scheme == 0:
+    if scheme == _UPWIND1:
         return (g[3] - g[2]) * inv_dx, (g[4] - g[3]) * inv_dx
-    if scheme == 3:
+    if scheme == _WENO5:
         d0 = (g[1] - g[0]) * inv_dx
         d1 = (g[2] - g[1]) * inv_dx
         d2 = (g[3] - g[2]) * inv_dx
@@ -138,7 +177,7 @@ def one_sided(g, inv_dx, dx, scheme, eps_global):
     q2 = (d2 - d1) * h  # second divided difference at node 2 (offset -1)
     q3 = (d3 - d2) * h  # node 3 (the centre)
     q4 = (d4 - d3) * h  # node 4 (offset +1)
-    if scheme == 1:
+    if scheme == _ENO2:
         cl = q2 if abs(q2) < abs(q3) else q3
         cr = q3 if abs(q3) < abs(q4) else q4
         return d2 + cl * dx, d3 - cr * dx
@@ -553,7 +592,8 @@ def derivatives(values, grid, axis, scheme="weno5", weno_epsilon="local"):
     -------
     (left, right) : ndarrays of the grid's shape.
     """
-    code = scheme_code(scheme)
+    rec = get_scheme(scheme)
+    code = rec.code
     values = grid.check_values(values).astype(np.float64)
     if not 0 <= axis < grid.ndim:
         raise ValueError(f"axis must be in 0..{grid.ndim - 1}, got {axis}")
@@ -566,7 +606,7 @@ def derivatives(values, grid, axis, scheme="weno5", weno_epsilon="local"):
     left = np.empty_like(flat)
     right = np.empty_like(flat)
     _derivs_kernel(flat, np.array(grid.shape, dtype=np.int64), axis, grid.periodic[axis],
-                   grid.spacing[axis], code, SCHEMES[scheme][1], eps, left, right)
+                   grid.spacing[axis], code, rec.half_width, eps, left, right)
     return left.reshape(grid.shape), right.reshape(grid.shape)
 
 

@@ -127,11 +127,36 @@ def one_sided(values, axis, dx, periodic, scheme, global_eps):
                 inner = np.concatenate([inner, np.take(values, [0], axis) - np.take(values, [-1], axis)], axis)
             eps = 1e-6 * np.max(inner ** 2) / dx ** 2 + 1e-99
         return weno_side(d[0], d[1], d[2], d[3], d[4], eps), weno_side(d[5], d[4], d[3], d[2], d[1], eps)
-    assert scheme == "eno2"
-    q = [(d[k + 1] - d[k]) / (2 * dx) for k in range(1, 4)]  # second differences at nodes i-1, i, i+1
-    cl = np.where(abs(q[0]) < abs(q[1]), q[0], q[1])
-    cr = np.where(abs(q[1]) < abs(q[2]), q[1], q[2])
-    return d[2] + cl * dx, d[3] - cr * dx
+    if scheme == "upwind1":
+        return d[2], d[3]
+    if scheme == "eno2":
+        q = [(d[k + 1] - d[k]) / (2 * dx) for k in range(1, 4)]  # second differences at nodes i-1, i, i+1
+        cl = np.where(abs(q[0]) < abs(q[1]), q[0], q[1])
+        cr = np.where(abs(q[1]) < abs(q[2]), q[1], q[2])
+        return d[2] + cl * dx, d[3] - cr * dx
+    if scheme == "eno3":
+        return eno3_side(d, dx, -1), eno3_side(d, dx, 0)
+    raise NotImplementedError(f"no numpy reference for scheme {scheme!r}: add one for every registered scheme")
+
+
+def eno3_side(d, dx, k):
+    """Osher & Fedkiw's ENO3 (eq. 3.21-3.31) at node offset 0 from the stencil starting
+    at offset ``k`` (-1: D^-, 0: D^+), written with divided differences by node offset:
+    D1(o) between nodes o and o + 1, D2(o) at node o, D3(o) between D2(o) and D2(o + 1).
+    Ties go to the right-hand stencil (strict comparisons), as in ToolboxLS."""
+    D1 = {o: d[o + 3] for o in range(-3, 3)}
+    D2 = {o: (D1[o] - D1[o - 1]) / (2 * dx) for o in range(-2, 3)}
+    D3 = {o: (D2[o + 1] - D2[o]) / (3 * dx) for o in range(-2, 2)}
+    q1 = D1[k]
+    left2 = np.abs(D2[k]) < np.abs(D2[k + 1])
+    c = np.where(left2, D2[k], D2[k + 1])
+    ks = np.where(left2, k - 1, k)  # the stencil's first node after the second step
+    q2 = c * (2 * (0 - k) - 1) * dx
+    a, b = np.where(left2, D3[k - 1], D3[k]), np.where(left2, D3[k], D3[k + 1])  # D3 at ks + 1/2, ks + 3/2
+    cs = np.where(np.abs(a) < np.abs(b), a, b)
+    i = 0 - ks
+    q3 = cs * (3 * i ** 2 - 6 * i + 2) * dx ** 2
+    return q1 + q2 + q3
 
 
 def reference_rate(grid, values, ham_np, scheme="weno5", dissipation="global", clamp=False, global_eps=False):
@@ -227,6 +252,16 @@ def test_costate_dependent_bounds_2d(dissipation):
     values = smooth_field(grid, 2)
     got, b = kernel_rate(grid, Quadratic2D(), values, internal_order(grid), dissipation=dissipation)
     want, bw = reference_rate(grid, values, quad_np, dissipation=dissipation)
+    check(got, want, b, bw)
+
+
+@pytest.mark.parametrize("scheme", list(hjreach.SCHEME_REGISTRY))
+def test_every_registered_scheme_through_the_fused_kernel_3d(air3d, scheme):
+    """Each scheme of the registry, through the generated kernel (WENO5 body or the generic
+    one) in 3-D with the solver's axis order, against the numpy reference."""
+    grid, values = air3d
+    got, b = kernel_rate(grid, Air3DReference(), values, internal_order(grid), mode="brt", scheme=scheme)
+    want, bw = reference_rate(grid, values, air3d_np, scheme=scheme, clamp=True)
     check(got, want, b, bw)
 
 

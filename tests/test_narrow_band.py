@@ -68,7 +68,7 @@ def _air3d(n, frame="evader"):
     return grid, dyn, target
 
 
-CASES = [(s, "global") for s in stencils.SCHEMES] + [("weno5", d) for d in DISSIPATIONS if d != "global"]
+CASES = [(s, "global") for s in stencils.SCHEME_REGISTRY] + [("weno5", d) for d in DISSIPATIONS if d != "global"]
 
 
 @pytest.mark.parametrize("scheme,dissipation", CASES)

@@ -4,7 +4,8 @@ import pytest
 
 import hjreach
 
-MIN_ORDER = {"upwind1": 0.9, "eno2": 1.8, "eno3": 2.7, "weno5": 4.5}
+# every registered scheme, held to 0.9 times its formal order
+MIN_ORDER = {s.name: 0.9 * s.order for s in hjreach.SCHEME_REGISTRY.values()}
 
 
 def _f(x):
@@ -39,7 +40,7 @@ def test_exact_on_linear_data_away_from_the_reflected_edge(scheme):
     g = hjreach.Grid((0.0,), (1.0,), (21,))
     v = 1.0 + 2.0 * g.axes[0]  # positive, growing toward hi
     left, right = hjreach.derivatives(v, g, 0, scheme)
-    hw = hjreach.stencils.HALF_WIDTH[scheme]
+    hw = hjreach.SCHEME_REGISTRY[scheme].half_width
     np.testing.assert_allclose(left[hw:], 2.0, atol=1e-9)
     np.testing.assert_allclose(right[hw:], 2.0, atol=1e-9)
     # at the lo edge the ghosts rise again (away from zero): the first left difference flips
