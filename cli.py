@@ -8,12 +8,14 @@ a temporary name and renamed when complete).
 
 Subcommands and the functions behind them:
 
-``run``       :func:`games.pipeline.run_pipeline` (the seed's Fig. 6.16 case end to end)
-``solve``     :func:`games.pipeline.run_scenario` on a preset, a game or a TOML scenario file
-``presets``   :data:`games.presets.PRESETS`
+``run``       :func:`games.run_job.run_pipeline` (the dissertation's Fig. 6.16 case end to end)
+``solve``     :func:`games.scenario.run_scenario` on a preset, a game or a TOML scenario file
+``presets``   :data:`games.scenario.PRESETS`
 ``mesh``      :func:`hjreach.mesh.export_zero_set`
-``plot``      :func:`hjreach.plotting.plot_result`
+``plot``      :func:`hjreach.plotting.plot_result` / :func:`hjreach.plotting.plot_isochrones`
+``view``      :func:`hjreach.view.write_view` (interactive HTML)
 ``validate``  :func:`games.validate.validate_result`
+``simulate``  :func:`games.trajectory.play_from_state` (one run from a given state)
 ``pursuer``   :func:`wmr.equivalent.equivalent_pursuer`
 ``table``     :func:`wmr.equivalent.table_one`
 ``export``    :func:`hjreach.matlab.export_mat`
@@ -21,8 +23,11 @@ Subcommands and the functions behind them:
 
 Adding a subcommand: write ``_add_<name>(subparsers)`` that creates its parser and sets
 ``func`` (a function of the parsed namespace returning the exit status), and append it to
-:data:`SUBCOMMANDS`.  Raise :class:`UsageError` (or ``ValueError``/``TypeError``) for user
-errors.
+:data:`SUBCOMMANDS`.  Raise :class:`UsageError` (or :class:`hjreach.InputError`) for user
+errors; anything else is a bug and keeps its traceback.
+
+Game options (``--v1``, ``--R``, ``--frame``, ...) are generated from the registered games'
+parameters (:attr:`games.base.Game.PARAMETERS`); no game is named here.
 """
 from __future__ import annotations
 
@@ -37,6 +42,7 @@ import warnings
 PROG = "hjreach"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141          # 128 + SIGPIPE, what a shell reports for a tool cut off by `head`
 
 
 class UsageError(Exception):
@@ -53,19 +59,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 def parse_number(text: str, name: str) -> float:
-    """A finite float, also written with ``pi`` (``pi``, ``2pi``, ``-0.5*pi``)."""
-    t = text.strip().lower()
-    try:
-        if t.endswith("pi"):
-            coef = t[:-2].rstrip("*").strip()
-            value = (float(coef) if coef not in ("", "+", "-") else float(coef + "1")) * math.pi
-        else:
-            value = float(t)
-    except ValueError:
-        raise UsageError(f"{name}: {text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise UsageError(f"{name}: {text!r} is not a finite number")
-    return value
+    """A finite float, also written with ``pi`` (``pi``, ``2pi``, ``-0.5*pi``):
+    :func:`hjreach.errors.parse_number`."""
+    from hjreach.errors import parse_number as parse
+
+    return parse(text, name)
 
 
 def positive(name: str):
@@ -149,44 +147,18 @@ def parse_list(name: str, allowed):
     return convert
 
 
-def _folder_of(path: str, option: str) -> str:
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UsageError(f"{option}: folder {folder!r} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise UsageError(f"{option}: folder {folder!r} is not writable")
-    if os.path.isdir(path):
-        raise UsageError(f"{option}: {path!r} is a folder")
-    return folder
-
-
 def check_output_path(path: str, suffix, option: str = "--out") -> str:
-    """Refuse an output path with the wrong suffix or in a folder that cannot be written.
+    """:func:`hjreach.outputs.check_output_path`: the suffix and a writable folder."""
+    from hjreach.outputs import check_output_path as check
 
-    ``suffix``: one suffix or a tuple of allowed suffixes (compared in lower case).
-    """
-    suffixes = (suffix,) if isinstance(suffix, str) else tuple(suffix)
-    if not path.lower().endswith(suffixes):
-        raise UsageError(f"{option} must end in {' or '.join(suffixes)}, got {path!r}")
-    _folder_of(path, option)
-    return path
+    return check(path, suffix, option)
 
 
 def check_output_dir(path: str, option: str = "--out") -> str:
-    """An output folder: existing and writable, or creatable (its parent writable)."""
-    absolute = os.path.abspath(path)
-    if os.path.exists(absolute):
-        if not os.path.isdir(absolute):
-            raise UsageError(f"{option}: {path!r} exists and is not a folder")
-        if not os.access(absolute, os.W_OK):
-            raise UsageError(f"{option}: folder {path!r} is not writable")
-        return path
-    parent = absolute
-    while not os.path.exists(parent):
-        parent = os.path.dirname(parent)
-    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
-        raise UsageError(f"{option}: cannot create folder {path!r} ({parent!r} is not a writable folder)")
-    return path
+    """:func:`hjreach.outputs.check_output_dir`: an existing writable or creatable folder."""
+    from hjreach.outputs import check_output_dir as check
+
+    return check(path, option)
 
 
 def load_result(path: str):
@@ -273,11 +245,56 @@ def _clean(obj):
 
 # --------------------------------------------------------------------------- solve
 
-#: Game-parameter options: option dest -> keyword of the game constructors.
-GAME_OPTIONS = {"v1": "v1", "v2": "v2", "R": "R", "R1": "R1", "R2": "R2", "w1_max": "w1_max",
-                "w2_max": "w2_max", "l": "l", "frame": "frame"}
-#: Options that set the pursuer (they replace a pursuer derived from the slipping robot).
-PURSUER_OPTIONS = ("v1", "R", "R1", "w1_max")
+def _game_parameters() -> dict:
+    """Every registered game's parameters by name: ``{name: [(game, Parameter), ...]}``."""
+    from games.base import GAMES, load_plugins
+
+    load_plugins()
+    out = {}
+    for game, cls in GAMES.items():
+        for par in cls.PARAMETERS:
+            out.setdefault(par.name, []).append((game, par))
+    return out
+
+
+def _parameter_type(option: str, specs):
+    """argparse type of a game-parameter option: a number checked against the bounds every
+    game that has the parameter agrees on (else against the game's own bounds later)."""
+    bounds = {(par.minimum, par.inclusive) for _, par in specs}
+
+    def convert(text):
+        value = parse_number(text, option)
+        if len(bounds) == 1:
+            minimum, inclusive = next(iter(bounds))
+            if minimum is not None and not (value >= minimum if inclusive else value > minimum):
+                raise UsageError(f"{option} must be {'>=' if inclusive else '>'} {minimum:g}, got {text!r}")
+        return value
+
+    return convert
+
+
+def add_game_options(p, exclude=(), only_game=None, defaults=None):
+    """One ``--name`` option per game parameter of the registered games (or of ``only_game``),
+    generated from :attr:`games.base.Game.PARAMETERS`; ``exclude`` leaves names out and
+    ``defaults`` (name -> value) goes into the help text."""
+    g = p.add_argument_group("game parameters (override the preset)" if only_game is None else "the game")
+    for name, specs in _game_parameters().items():
+        specs = [(game, par) for game, par in specs if only_game in (None, game)]
+        if not specs or name in exclude:
+            continue
+        option = "--" + name.replace("_", "-")
+        par = specs[0][1]
+        games = ", ".join(game for game, _ in specs)
+        text = "; ".join(dict.fromkeys(f"{q.help}" for _, q in specs))
+        if defaults and defaults.get(name) is not None:
+            text += f" (default {_fmt(defaults[name])})"
+        elif only_game is None:
+            text += f" [{games}]"
+        if par.choices is not None:
+            choices = list(dict.fromkeys(c for _, q in specs for c in (q.choices or ())))
+            g.add_argument(option, dest=name, choices=choices, help=text)
+        else:
+            g.add_argument(option, dest=name, type=_parameter_type(option, specs), help=text)
 
 
 def _add_numerics(p, horizon_help="time-to-go (s)"):
@@ -295,7 +312,10 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
 
 
 def _add_solve(subparsers):
-    from games.presets import GAMES, PRESETS
+    import hjreach
+    from games.base import GAMES
+    from games.scenario import PRESETS
+    from games.scenario_file import EXAMPLE
 
     p = subparsers.add_parser(
         "solve", help="compute the reach set of a preset, a game or a scenario file",
@@ -304,7 +324,7 @@ def _add_solve(subparsers):
                     f"Games: {', '.join(GAMES)}. Options override the preset or file.")
     p.add_argument("name", nargs="?", help="preset or game name (see `hjreach presets`)")
     p.add_argument("--scenario", metavar="FILE.toml", help="a whole problem in a TOML file "
-                   "(format: games/scenarios/example.toml)")
+                   f"(format: the example {EXAMPLE})")
     p.add_argument("--out", required=True, help="result file (.npz)")
     _add_numerics(p)
     mode = p.add_mutually_exclusive_group()
@@ -318,19 +338,20 @@ def _add_solve(subparsers):
                    help="update only the nodes within CELLS cells of the zero level set (default 10 when "
                         "given without a number; at least the scheme's stencil half-width + 2); values away "
                         "from the front are then clamped (sign only)")
-    g = p.add_argument_group("game parameters (override the preset)")
-    g.add_argument("--v1", type=positive("--v1"), help="pursuer speed (m/s)")
-    g.add_argument("--v2", type=positive("--v2"), help="evader speed (m/s)")
-    g.add_argument("--R", type=positive("--R"), help="pursuer turning radius (m), Homicidal Chauffeur")
-    g.add_argument("--R1", type=positive("--R1"), help="pursuer turning radius (m), two cars")
-    g.add_argument("--R2", type=positive("--R2"), help="evader turning radius (m), two cars")
-    g.add_argument("--w1-max", dest="w1_max", type=nonnegative("--w1-max"),
-                   help="pursuer turn-rate bound (rad/s), two cars")
-    g.add_argument("--w2-max", dest="w2_max", type=nonnegative("--w2-max"),
-                   help="evader turn-rate bound (rad/s), two cars")
-    g.add_argument("--l", type=positive("--l"), help="capture radius (m)")
-    g.add_argument("--frame", choices=["pursuer", "evader"], help="two cars: whose frame the state uses")
-    s = p.add_argument_group("slipping pursuer (sets v1 and the pursuer's turn bound)")
+    p.add_argument("--dissipation", choices=list(hjreach.DISSIPATIONS),
+                   help="Lax-Friedrichs dissipation: global (default), local, or local-local (ToolboxLS names)")
+    p.add_argument("--convergence-tol", dest="convergence_tol", type=positive("--convergence-tol"), metavar="TOL",
+                   help="stop once the largest change of V per second falls below TOL (the tube has converged)")
+    sets = p.add_argument_group(
+        "target and obstacles (shape tables as in scenario files, TOML inline syntax; axes by state name)")
+    sets.add_argument("--target", metavar="SHAPE", type=lambda t: _shape_option(t, "--target"),
+                      help='replace the capture set, e.g. --target \'{type = "box", lo = [-1, -1], hi = [1, 1], '
+                           'axes = ["x", "y"]}\' (types: ball, cylinder, box, union, intersection, complement, '
+                           'game = the capture set; velocity = [...] moves it)')
+    sets.add_argument("--obstacle", metavar="SHAPE", action="append", type=lambda t: _shape_option(t, "--obstacle"),
+                      help="states the pursuer may not enter (reach-avoid); repeat for several (their union)")
+    add_game_options(p)
+    s = p.add_argument_group("slipping pursuer (sets the pursuer's speed and turn bound)")
     s.add_argument("--pursuer-speed", type=positive("--pursuer-speed"), metavar="V",
                    help="speed of the slipping robot (m/s)")
     s.add_argument("--friction", type=positive("--friction"), metavar="MU", help="friction coefficient")
@@ -339,11 +360,22 @@ def _add_solve(subparsers):
     p.set_defaults(func=_cmd_solve)
 
 
+def _shape_option(text, option):
+    from hjreach.shapes import parse_inline
+
+    try:
+        return parse_inline(text, option)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def scenario_from_args(args):
     """``(scenario, pursuer_model, cfl)`` that a ``solve``-style namespace describes
     (validated, nothing solved)."""
-    from games.pipeline import load_scenario_file, with_slipping_pursuer
-    from games.presets import GAMES, get_preset
+    from games.base import get_game
+    from games.pursuers import with_slipping_pursuer
+    from games.scenario import get_preset
+    from games.scenario_file import load_scenario_file
 
     model, cfl = None, None
     if args.scenario is not None:
@@ -357,24 +389,26 @@ def scenario_from_args(args):
     else:
         scenario = get_preset(args.name)
     overrides = {}
-    allowed = set(GAMES[scenario.game].parameter_names)
-    for dest, key in GAME_OPTIONS.items():
-        value = getattr(args, dest, None)
+    cls = get_game(scenario.game)
+    allowed = set(cls.parameter_names)
+    for key in _game_parameters():
+        value = getattr(args, key, None)
         if value is None:
             continue
         if key not in allowed:
-            raise UsageError(f"--{dest.replace('_', '-')} does not apply to game {scenario.game} "
+            raise UsageError(f"--{key.replace('_', '-')} does not apply to game {scenario.game} "
                              f"(its parameters: {', '.join(sorted(allowed))})")
-        overrides[key] = value
+        overrides[key] = cls.check(key, value)
+    pursuer_options = cls.pursuer_parameters()
     speed, mu = getattr(args, "pursuer_speed", None), getattr(args, "friction", None)
     if (speed is None) != (mu is None):
         raise UsageError("--pursuer-speed and --friction go together (the slipping robot's speed and "
                          "the road's friction coefficient)")
     if speed is not None:
-        clash = [f"--{k.replace('_', '-')}" for k in PURSUER_OPTIONS if k in overrides]
+        clash = [f"--{k.replace('_', '-')}" for k in pursuer_options if k in overrides]
         if clash:
             raise UsageError(f"{', '.join(clash)} and --pursuer-speed/--friction both set the pursuer; give one")
-    if any(k in overrides for k in PURSUER_OPTIONS):
+    if any(k in overrides for k in pursuer_options):
         model = None                     # the pursuer is no longer the robot's equivalent
     if args.grid is not None:
         overrides["shape"] = args.grid[0] if len(args.grid) == 1 else args.grid
@@ -388,6 +422,11 @@ def scenario_from_args(args):
         overrides["time_integrator"] = f"rk{args.rk}"
     if getattr(args, "mode", None) is not None:
         overrides["mode"] = args.mode
+    for key in ("dissipation", "convergence_tol", "target"):
+        if getattr(args, key, None) is not None:
+            overrides[key] = getattr(args, key)
+    if getattr(args, "obstacle", None):
+        overrides["obstacles"] = tuple(scenario.obstacles) + tuple(args.obstacle)
     if overrides:
         scenario = scenario.replace(**overrides)
     if speed is not None:
@@ -398,8 +437,8 @@ def scenario_from_args(args):
 
 
 def _cmd_solve(args) -> int:
-    from games.pipeline import run_scenario
-    from games.presets import DomainClippingWarning
+    from games.scenario import run_scenario
+    from hjreach.measures import DomainClippingWarning
 
     scenario, model, cfl = scenario_from_args(args)
     out = check_output_path(args.out, ".npz")
@@ -429,9 +468,12 @@ def _cmd_solve(args) -> int:
         "pursuer_model": model,
         "grid": list(scenario.shape), "lo": list(scenario.lo), "hi": list(scenario.hi),
         "horizon_s": scenario.horizon, "mode": scenario.mode, "scheme": settings.scheme,
-        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "steps": meta["steps"],
+        "time_integrator": settings.time_integrator, "cfl": settings.cfl, "dissipation": settings.dissipation,
+        "obstacles": len(scenario.obstacles), "custom_target": scenario.target is not None,
+        "converged": meta.get("converged"), "final_time_s": meta.get("final_time"), "steps": meta["steps"],
         "wall_time_s": meta["wall_time_s"], "compile_time_s": meta["compile_time_s"],
-        "volume": result.volume(), "boundary_touch": meta["boundary_touch"], "out": str(path),
+        "volume": result.volume(), "volume_unit": _volume_unit(meta), "boundary_touch": meta["boundary_touch"],
+        "out": str(path),
     }
     if args.json:
         _print_json(summary)
@@ -446,11 +488,45 @@ def _cmd_solve(args) -> int:
           f"{' x '.join(f'[{a:g}, {b:g}]' for a, b in zip(scenario.lo, scenario.hi))}, "
           f"{'tube' if scenario.mode == 'brt' else 'set'} to {scenario.horizon:g} s, "
           f"{settings.scheme} + {settings.time_integrator}, cfl {settings.cfl:g}")
-    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s)")
-    print(f"  volume of the set: {summary['volume']:.6g}")
+    if scenario.target is not None or scenario.obstacles:
+        print(f"  target: {'custom' if scenario.target is not None else 'the capture set'}; "
+              f"obstacles: {len(scenario.obstacles)} (reach-avoid)" if scenario.obstacles else
+              "  target: custom; no obstacles")
+    stop = (f", converged at time-to-go {meta['final_time']:.4g} s (tolerance {scenario.convergence_tol:g} per s)"
+            if meta.get("converged") else "")
+    print(f"  {meta['steps']} steps in {meta['wall_time_s']:.2f} s (compile {meta['compile_time_s']:.2f} s){stop}")
+    unit = _volume_unit(meta)
+    print(f"  {'area' if scenario.grid.ndim == 2 else 'volume'} of the set: {summary['volume']:.6g}"
+          + (f" {unit}" if unit else ""))
     print(f"  set touches the domain boundary: {touch}")
     print(f"  wrote {path}")
+    _note_play_policy(result, str(path))
     return 0
+
+
+def _volume_unit(meta):
+    """Unit of a result's set measure from its metadata (``m²·rad``; empty if unknown)."""
+    from hjreach.plotting import volume_unit
+
+    units = meta.get("units")
+    names = meta.get("state_names") or []
+    if isinstance(units, dict):
+        units = [units.get(n, "") for n in names]
+    return volume_unit(units or [])
+
+
+def _note_play_policy(result, path):
+    """After a solve: say on stderr when the result cannot steer validation or simulation."""
+    from games.play_policy import PlayPolicyError, play_policy
+
+    try:
+        play_policy(result, "auto", path)
+    except PlayPolicyError as exc:
+        text = str(exc).split("; solve again with output times: ")
+        fix = text[1].split(" (or validate")[0] if len(text) > 1 else ""
+        print(f"{PROG}: note: the tube is still growing at the horizon and {path} stores one time, so "
+              f"`validate` and `simulate` will refuse it; to play the game from it, solve with output times: {fix}",
+              file=sys.stderr)
 
 
 # --------------------------------------------------------------------------- presets
@@ -464,7 +540,7 @@ def _add_presets(subparsers):
 
 
 def _cmd_presets(args) -> int:
-    from games.presets import GAME_DEFAULTS, PRESETS
+    from games.scenario import PRESETS, game_defaults
 
     if args.json:
         print(json.dumps({name: s.to_dict() for name, s in PRESETS.items()}, indent=2))
@@ -473,7 +549,7 @@ def _cmd_presets(args) -> int:
     for name, s in PRESETS.items():
         print(f"{name:<{width}}  {s.game:<19} grid {'x'.join(map(str, s.shape)):<10} "
               f"T = {s.horizon:g} s  {s.description}")
-    print("games: " + ", ".join(f"{g} (default problem: {p})" for g, p in GAME_DEFAULTS.items()))
+    print("games: " + ", ".join(f"{g} (default problem: {p})" for g, p in game_defaults().items()))
     return 0
 
 
@@ -481,33 +557,37 @@ def _cmd_presets(args) -> int:
 
 
 def _add_run(subparsers):
-    from games.pipeline import RUN_DEFAULTS
-    from games.validate import PURSUERS
+    from games.base import get_game
+    from games.presets import RUN_JOB
+    from games.pursuers import PURSUERS
+    from games.run_job import RUN_DEFAULTS
+    from games.scenario import get_preset
 
     d = RUN_DEFAULTS
+    scenario = get_preset(RUN_JOB["preset"])
+    cls = get_game(scenario.game)
+    evader = ", ".join(f"{k} = {_fmt(v)}" for k, v in RUN_JOB["parameters"].items())
     p = subparsers.add_parser(
-        "run", help="the main job: the seed's Fig. 6.16 case end to end",
-        description="Derive the pursuer from the slipping robot (2 m/s on friction 0.3 by default), "
-                    "compute the two-cars reach tube against the evader (v2 = 2 m/s, R2 = 2 m, "
-                    "capture radius 0.48 m), save it, export its isosurface mesh, draw the figures "
+        "run", help=f"the main job: preset {RUN_JOB['preset']} with the slipping pursuer, end to end",
+        description=f"Derive the pursuer from the slipping robot ({d['speed_mps']:g} m/s on friction "
+                    f"{d['friction']:g} by default), compute the {cls.title} reach tube ({evader}), "
+                    "save it, export its isosurface mesh, draw the figures "
                     "and validate the set by closed-loop simulation with the kinematic and the "
                     "slipping pursuer. Defaults: grid " + "x".join(map(str, d["shape"])) +
                     f", horizon {d['horizon']:g} s, {d['scheme']} + {d['time_integrator']} "
                     "(about a minute on two cores); --grid, --domain and --horizon scale it up.")
     p.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
     _add_numerics(p, horizon_help=f"time-to-go (s), default {d['horizon']:g}")
-    g = p.add_argument_group("the game")
-    g.add_argument("--speed", type=positive("--speed"), help=f"robot (pursuer) speed, m/s (default {d['speed_mps']:g})")
-    g.add_argument("--friction", type=positive("--friction"), help=f"friction coefficient (default {d['friction']:g})")
-    g.add_argument("--v2", type=positive("--v2"), help=f"evader speed, m/s (default {d['v2']:g})")
-    g.add_argument("--R2", type=positive("--R2"), help=f"evader turning radius, m (default {d['R2']:g})")
-    g.add_argument("--l", type=positive("--l"), help=f"capture radius, m (default {d['l']:g})")
+    p.add_argument("--speed", type=positive("--speed"), help=f"robot (pursuer) speed, m/s (default {d['speed_mps']:g})")
+    p.add_argument("--friction", type=positive("--friction"), help=f"friction coefficient (default {d['friction']:g})")
+    add_game_options(p, exclude=cls.pursuer_parameters(), only_game=cls.name, defaults=RUN_JOB["parameters"])
     v = p.add_argument_group("validation")
     v.add_argument("--pursuers", type=parse_list("--pursuers", PURSUERS),
                    help=f"pursuer models, comma separated (default {','.join(d['pursuers'])})")
     v.add_argument("--samples", type=count("--samples"), help=f"states per side (default {d['samples']})")
     v.add_argument("--margin", type=nonnegative("--margin"), help=f"|V| margin (default {d['margin']:g})")
-    v.add_argument("--band", type=band("--band"), help=f"sampling band above the margin, or inf (default {d['band']:g})")
+    v.add_argument("--band", type=band("--band"),
+                   help=f"sampling band above the margin, or inf (default {d['band']:g})")
     v.add_argument("--seed", type=count("--seed", 0), help="random seed (default 0)")
     p.add_argument("--mesh", metavar="NAME", help=f"mesh file name in DIR: .stl, .ply, .obj or .glb "
                    f"(default {d['mesh']})")
@@ -517,14 +597,20 @@ def _add_run(subparsers):
 
 
 def _cmd_run(args) -> int:
-    from games.pipeline import RUN_DEFAULTS, default_run_scenario, format_run_summary, run_pipeline
+    from games.base import get_game
+    from games.presets import RUN_JOB
+    from games.run_job import RUN_DEFAULTS, default_run_scenario, format_run_summary, run_pipeline
+    from games.scenario import get_preset
     from hjreach.mesh import MESH_FORMATS
 
     out = check_output_dir(args.out)
     mesh = args.mesh or RUN_DEFAULTS["mesh"]
     if os.path.basename(mesh) != mesh or os.path.splitext(mesh)[1].lower() not in MESH_FORMATS:
         raise UsageError(f"--mesh must be a file name ending in {', '.join(MESH_FORMATS)}, got {mesh!r}")
-    options = dict(speed_mps=args.speed, friction=args.friction, v2=args.v2, R2=args.R2, l=args.l,
+    cls = get_game(get_preset(RUN_JOB["preset"]).game)
+    params = {k: getattr(args, k) for k in cls.parameter_names
+              if k not in cls.pursuer_parameters() and getattr(args, k, None) is not None}
+    options = dict(speed_mps=args.speed, friction=args.friction, **params,
                    shape=(args.grid[0] if args.grid and len(args.grid) == 1 else args.grid),
                    horizon=args.horizon, scheme=args.scheme,
                    time_integrator=None if args.rk is None else f"rk{args.rk}")
@@ -604,14 +690,17 @@ def _cmd_mesh(args) -> int:
     check_output_path(args.out, tuple(MESH_FORMATS if ndim == 3 else CONTOUR_FORMATS))
     summary = export_zero_set(result, args.out, level=args.level)
     data = summary.to_dict()
+    data["measure_unit"] = _volume_unit(result.metadata if isinstance(result.metadata, dict) else {})
     if args.json:
         _print_json(data)
         return 0
     unit = "volume" if ndim == 3 else "area"
     print(f"{summary.kind} of {args.result} at V = {args.level:g}: {summary.vertices} vertices"
           + (f", {summary.faces} faces" if ndim == 3 else f" in {summary.contours} contour(s)"))
-    print(f"  enclosed {unit}: {summary.measure:.6g} (grid cells with V <= {args.level:g}: "
-          f"{summary.grid_measure:.6g}; with boundary nodes halved: {summary.domain_measure:.6g})")
+    vu = _volume_unit(result.metadata if isinstance(result.metadata, dict) else {})
+    vu = f" {vu}" if vu else ""
+    print(f"  enclosed {unit}: {summary.measure:.6g}{vu} (grid cells with V <= {args.level:g}: "
+          f"{summary.grid_measure:.6g}{vu}; with boundary nodes halved: {summary.domain_measure:.6g}{vu})")
     print(f"  watertight: {'yes' if summary.watertight else 'NO'}")
     if summary.caps:
         caps = ", ".join(f"axis {c['axis']} {c['side']}" + (" (periodic seam)" if c.get("periodic_seam") else "")
@@ -624,18 +713,33 @@ def _cmd_mesh(args) -> int:
 # --------------------------------------------------------------------------- plot
 
 
-def _markers(result):
-    """``dict(capture_radius, pursuer, pursuer_label)`` for a result of a known game."""
-    from games.presets import GAMES
+def _obstacle_for_figure(result):
+    """The result's obstacle as an array for figures (a moving one at the horizon), or None."""
+    from games.reach_avoid import result_obstacle
 
-    meta = result.metadata if isinstance(result.metadata, dict) else {}
-    params = meta.get("parameters") or {}
-    if meta.get("game") not in GAMES or "l" not in params:
+    try:
+        obstacle = result_obstacle(result)
+    except ValueError:
+        return None
+    if obstacle is None:
+        return None
+    if hasattr(obstacle, "at"):
+        meta = result.metadata if isinstance(result.metadata, dict) else {}
+        obstacle = obstacle.at(float(meta.get("horizon", result.times[-1])))
+    return obstacle
+
+
+def _markers(result):
+    """Plot markers of the result's game (:meth:`games.base.Game.plot_markers`: capture radius,
+    the frame owner's pose and label, and ``frame_note``), or none for a result of no
+    registered game."""
+    from games.validate import game_from_result
+    from hjreach.errors import InputError
+
+    try:
+        return game_from_result(result).plot_markers()
+    except InputError:
         return {}
-    if meta["game"] == "homicidal-chauffeur":            # pursuer heads +y in the game frame
-        return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, math.pi / 2))
-    label = "evader" if params.get("frame") == "evader" else "pursuer"
-    return dict(capture_radius=params["l"], pursuer=(0.0, 0.0, 0.0), pursuer_label=label)
 
 
 def _add_plot(subparsers):
@@ -650,6 +754,11 @@ def _add_plot(subparsers):
                    help="3-D: third-axis values, comma separated, e.g. 0,0.5pi,pi (at most 9)")
     p.add_argument("--no-surface", action="store_true", help="3-D: leave out the isosurface render")
     p.add_argument("--level", type=lambda t: parse_number(t, "--level"), default=0.0, help="set level (default 0)")
+    p.add_argument("--style", choices=["auto", "set", "value", "isochrones"], default="auto",
+                   help="set: the set filled; value: a colour map of V with the set's boundary; isochrones "
+                        "(2-D, needs --hitting-time at solve): lines of equal time to capture and the tube at "
+                        "each stored time; auto (default): isochrones when the result stores hitting times, "
+                        "else set")
     p.add_argument("--title", help="figure title")
     p.set_defaults(func=_cmd_plot)
 
@@ -662,7 +771,25 @@ def _cmd_plot(args) -> int:
     ndim = result.grid.ndim
     if ndim not in (2, 3):
         raise UsageError(f"plot: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
-    options = dict(_markers(result), level=args.level, title=args.title)
+    options = dict(_markers(result), title=args.title, obstacle=_obstacle_for_figure(result))
+    style = args.style
+    if style == "auto":
+        style = "isochrones" if ndim == 2 and result.hit_time is not None else "set"
+    if style == "isochrones":
+        if ndim != 2:
+            raise UsageError("plot: --style isochrones draws 2-D results; for a 3-D result use set or value")
+        if result.hit_time is None:
+            raise UsageError(f"plot: --style isochrones needs hitting times, which {args.result!r} does not store: "
+                             "solve again with --hitting-time (and --times T1,T2,... for the tubes)")
+        if args.level != 0.0:
+            raise UsageError("plot: --level does not apply to --style isochrones (the set is V <= 0)")
+        from hjreach.plotting import plot_isochrones
+
+        path = plot_isochrones(result, args.out, **options)
+        print(f"wrote {path} (time to capture: isochrones of the hitting time"
+              + (", and the tube at each stored time)" if result.values is not None else ")"))
+        return 0
+    options.update(level=args.level, style=style)
     if ndim == 3:
         options.update(slices=args.slices, surface=not args.no_surface)
     elif args.slices is not None or args.no_surface:
@@ -672,11 +799,58 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------- view
+
+
+def _add_view(subparsers):
+    p = subparsers.add_parser(
+        "view", help="write an interactive 3-D view of a result (one HTML file, works offline)",
+        description="Write a self-contained HTML page (plotly, embedded: no server, no network) that shows "
+                    "the set's boundary, slices coloured by V and the capture cylinder of a 3-D result, "
+                    "rotating in a browser; a 2-D result is shown as a colour map with the set's boundary "
+                    "and, when stored, the isochrones of the time to capture. Needs plotly "
+                    "(pip install \"hjreach[view]\").")
+    p.add_argument("result", help="result file (.npz)")
+    p.add_argument("--out", required=True, help="page to write (.html)")
+    p.add_argument("--slices", type=lambda t: [parse_number(x, "--slices") for x in t.split(",") if x.strip()],
+                   help="3-D: third-axis values of the slice planes, e.g. 0,0.5pi,pi (default 0, pi/2, pi, 3pi/2)")
+    p.add_argument("--level", type=lambda t: parse_number(t, "--level"), default=0.0, help="set level (default 0)")
+    p.add_argument("--title", help="page title")
+    p.set_defaults(func=_cmd_view)
+
+
+def _cmd_view(args) -> int:
+    result = load_result(args.result)
+    check_output_path(args.out, (".html", ".htm"))
+    try:
+        from hjreach.view import write_view
+
+        import plotly  # noqa: F401
+    except ImportError:
+        raise UsageError("view needs plotly, which is not installed: pip install \"hjreach[view]\"") from None
+    ndim = result.grid.ndim
+    if ndim not in (2, 3):
+        raise UsageError(f"view: needs a 2-D or 3-D result, {args.result!r} is {ndim}-D")
+    if ndim == 2 and args.slices is not None:
+        raise UsageError("view: --slices applies to 3-D results; this result is 2-D")
+    markers = _markers(result)
+    options = dict(level=args.level, title=args.title, frame_note=markers.get("frame_note"))
+    if "capture_radius" in markers:
+        options["capture_radius"] = markers["capture_radius"]
+    if ndim == 3:
+        options["slices"] = args.slices
+    path = write_view(result, args.out, **options)
+    size = os.path.getsize(path) / 1e6
+    print(f"wrote {path} ({size:.1f} MB, self-contained: open it in a browser, no server needed)")
+    return 0
+
+
 # --------------------------------------------------------------------------- validate
 
 
 def _add_validate(subparsers):
-    from games.validate import PURSUERS, STRATEGIES
+    from games.joint_play import STRATEGIES
+    from games.pursuers import PURSUERS
 
     p = subparsers.add_parser(
         "validate", help="check a reach set by closed-loop simulation",
@@ -684,7 +858,8 @@ def _add_validate(subparsers):
                     "play the game from each with the chosen pursuer against the optimal evader (both "
                     "steering by the value function) and report how often the outcome agrees with the "
                     "set: captured within the horizon inside, not captured within it outside (runs go "
-                    "on to --long-factor times the horizon). Also runs the seed's named starts.")
+                    "on to --long-factor times the horizon). Also runs the game's starts named in "
+                    "the dissertation.")
     p.add_argument("result", help="result file (.npz)")
     p.add_argument("--pursuer", choices=PURSUERS, default="kinematic",
                    help="pursuer model (default kinematic; slipping-* is the wheel-slip robot under "
@@ -704,6 +879,11 @@ def _add_validate(subparsers):
     p.add_argument("--inside-play", choices=["value", "hit-time"], default="value",
                    help="inside states: steer by the value (default) or play the minimum-time game on "
                         "the hitting time (needs a result solved with --hitting-time)")
+    p.add_argument("--play", choices=["auto", "time-dependent", "stationary"], default="auto",
+                   help="the players' feedback: time-dependent steers by V(., T - t) from the stored times; "
+                        "stationary steers by V(., T) throughout (optimal only for a converged tube); auto "
+                        "(default): time-dependent when times are stored, stationary when the tube had "
+                        "converged, else refuse and print the solve command that stores the times")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="draw a few trajectories")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -711,7 +891,8 @@ def _add_validate(subparsers):
 
 
 def _cmd_validate(args) -> int:
-    from games.validate import format_validation, game_from_result, plot_validation, result_friction, validate_result
+    from games.pursuers import result_friction
+    from games.validate import format_validation, game_from_result, plot_validation, validate_result
 
     result = load_result(args.result)
     if args.plot is not None:
@@ -726,12 +907,18 @@ def _cmd_validate(args) -> int:
     if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
         raise UsageError(f"validate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
                          "does not record one: give --friction MU")
+    from games.play_policy import PlayPolicyError, play_policy
+
+    try:
+        play_policy(result, args.play, args.result)      # refuse before any simulation
+    except PlayPolicyError as exc:
+        raise UsageError(f"validate: {exc}") from None
     progress, close = _count_bar(args.quiet, f"validate {args.pursuer}")
     try:
         report = validate_result(result, pursuer=args.pursuer, samples=args.samples, margin=args.margin,
                                  band=args.band, seed=args.seed, dt=args.dt, long_factor=args.long_factor,
                                  friction=args.friction, strategy=args.strategy, inside_play=inside_play,
-                                 progress=progress)
+                                 progress=progress, policy=args.play, path=args.result)
     finally:
         close()
     if args.plot is not None:
@@ -742,6 +929,74 @@ def _cmd_validate(args) -> int:
         print(format_validation(report))
         if args.plot is not None:
             print(f"  wrote {args.plot}")
+    return 0
+
+
+# --------------------------------------------------------------------------- simulate
+
+
+def _add_simulate(subparsers):
+    from games.validate import PURSUERS, STRATEGIES
+
+    p = subparsers.add_parser(
+        "simulate", help="play the game from a state you give; write the trajectory and a figure",
+        description="Play the game from the game state --state (the result's coordinates and frame, e.g. "
+                    "x,y,psi for two cars), both players steering by the value function, until capture or "
+                    "--duration; write the trajectory (CSV or JSON: time, both players' world poses, the "
+                    "game state, V and the distance) and optionally a figure. The feedback follows the same "
+                    "rule as validate (--play).")
+    p.add_argument("result", help="result file (.npz)")
+    p.add_argument("--state", required=True,
+                   type=lambda t: [parse_number(x, "--state") for x in t.split(",") if x.strip()],
+                   help="initial game state, comma separated (pi allowed), e.g. --state=3,0,pi")
+    p.add_argument("--out", required=True, help="trajectory file (.csv or .json)")
+    p.add_argument("--plot", metavar="FILE.png", help="also draw the run")
+    p.add_argument("--duration", type=positive("--duration"), help="longest run, s (default twice the horizon)")
+    p.add_argument("--dt", type=positive("--dt"), default=0.01, help="simulation step, s (default 0.01)")
+    p.add_argument("--pursuer", choices=PURSUERS, default="kinematic", help="pursuer model (default kinematic)")
+    p.add_argument("--friction", type=positive("--friction"), help="friction of the slipping robot")
+    p.add_argument("--strategy", choices=list(STRATEGIES), default="lookahead",
+                   help="how the players use the value function (default lookahead)")
+    p.add_argument("--play", choices=["auto", "time-dependent", "stationary"], default="auto",
+                   help="the players' feedback (as for validate)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _cmd_simulate(args) -> int:
+    from games.play_policy import PlayPolicyError
+    from games.trajectory import TRAJECTORY_FORMATS, play_from_state, plot_trajectory
+    from games.validate import game_from_result, result_friction
+
+    result = load_result(args.result)
+    check_output_path(args.out, TRAJECTORY_FORMATS)
+    if args.plot is not None:
+        check_output_path(args.plot, ".png", "--plot")
+    game_from_result(result)
+    if args.pursuer != "kinematic" and result_friction(result, args.friction) is None:
+        raise UsageError(f"simulate: the {args.pursuer} pursuer needs the road's friction and {args.result!r} "
+                         "does not record one: give --friction MU")
+    try:
+        traj = play_from_state(result, args.state, duration=args.duration, dt=args.dt, strategy=args.strategy,
+                               pursuer=args.pursuer, friction=args.friction, policy=args.play, path=args.result)
+    except PlayPolicyError as exc:
+        raise UsageError(f"simulate: {exc}") from None
+    out = traj.write(args.out)
+    fig = plot_trajectory(traj, result, args.plot, frame_note=_markers(result).get("frame_note")) \
+        if args.plot is not None else None
+    s = traj.summary
+    if args.json:
+        _print_json(dict(s, out=str(out), plot=str(fig) if fig else None))
+        return 0
+    st = ", ".join(f"{n} = {v:.4g}" for n, v in zip(s["state_names"], s["state0"]))
+    print(f"{s['game']} from {st}: V(x0, T) = {s['value0']:+.4f}, predicted {s['predicted']} "
+          f"(T = {s['horizon_s']:g} s)")
+    print(f"  play: {s['play']['policy']} ({s['play']['reason']})")
+    if s["captured"]:
+        print(f"  captured at {s['capture_time_s']:.3f} s")
+    else:
+        print(f"  not captured in {s['duration_s']:g} s; closest approach {s['min_distance_m']:.3f} m")
+    print(f"  wrote {out} ({len(traj.columns['t_s'])} samples)" + (f" and {fig}" if fig else ""))
     return 0
 
 
@@ -764,7 +1019,10 @@ def _add_pursuer(subparsers):
 def _cmd_pursuer(args) -> int:
     from wmr.equivalent import equivalent_pursuer, max_lateral_force, min_turn_radius_esc, optimal_lateral_slip
 
-    eq = equivalent_pursuer(args.speed, args.friction)
+    try:
+        eq = equivalent_pursuer(args.speed, args.friction)
+    except ValueError as exc:            # wmr's checks of speed and friction
+        raise UsageError(str(exc)) from exc
     data = dict(speed_mps=eq.speed_mps, friction=eq.friction, max_lateral_force_N=max_lateral_force(eq.friction),
                 eta_opt_mps=optimal_lateral_slip(eq.speed_mps, eq.friction), radius_formula_m=eq.radius_m,
                 max_turn_rate_radps=eq.max_turn_rate_radps)
@@ -792,11 +1050,11 @@ TABLE_KEYS = ("speed_mps", "friction", "max_lateral_force_N", "eta_opt_mps", "ra
 
 def _add_table(subparsers):
     p = subparsers.add_parser(
-        "table", help="the seed's Table I, recomputed",
+        "table", help="the dissertation's Table I, recomputed",
         description="Table I: the equivalent kinematic pursuer at 1, 2 and 3 m/s on friction 0.1 and "
                     "0.3: peak lateral force, optimal lateral slip, minimum radius by (6.6) and by a "
                     "closed-loop ESC sharpest turn (the slow column: about ten seconds in all), with "
-                    "the seed's printed radius.")
+                    "the dissertation's printed radius.")
     p.add_argument("--no-esc", action="store_true", help="leave out the closed-loop column (fast)")
     p.add_argument("--json", action="store_true", help="print a list of rows as JSON")
     p.set_defaults(func=_cmd_table)
@@ -811,7 +1069,7 @@ def _cmd_table(args) -> int:
         return 0
     seed = {(r["speed_mps"], r["friction"]): r for r in SEED_TABLE_I}
     head = (f"{'v (m/s)':>7} {'mu':>4} {'max F3 (N)':>10} {'eta_opt (m/s)':>13} {'R (6.6) (m)':>11} "
-            f"{'R ESC (m)':>9} {'ESC/(6.6)':>9} {'seed R (m)':>10}")
+            f"{'R ESC (m)':>9} {'ESC/(6.6)':>9} {'printed R':>10}")
     print(head)
     print("-" * len(head))
     for r in rows:
@@ -821,7 +1079,7 @@ def _cmd_table(args) -> int:
         esc_text = "-" if not math.isfinite(esc) else f"{esc:.3f}"
         print(f"{r['speed_mps']:7g} {r['friction']:4g} {r['max_lateral_force_N']:10.2f} {r['eta_opt_mps']:13.3f} "
               f"{r['radius_formula_m']:11.3f} {esc_text:>9} {ratio:>9} {s.get('radius_m', math.nan):10g}")
-    print("seed Table I prints eta_opt = 1.1 m/s at 3 m/s; a constant optimal slip angle gives 0.54 m/s, "
+    print("the dissertation's Table I prints eta_opt = 1.1 m/s at 3 m/s; a constant optimal slip angle gives 0.54 m/s, "
           "which reproduces its radii 8.8 and 2.9 m")
     return 0
 
@@ -897,13 +1155,18 @@ def _cmd_compare(args) -> int:
 # --------------------------------------------------------------------------- entry point
 
 #: Functions that add one subcommand each to the subparsers.
-SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_validate, _add_pursuer,
+SUBCOMMANDS = [_add_run, _add_solve, _add_presets, _add_mesh, _add_plot, _add_view, _add_validate, _add_simulate,
+               _add_pursuer,
                _add_table, _add_export, _add_compare]
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from games.scenario_file import EXAMPLE
+
     parser = _Parser(prog=PROG, description="Level-set Hamilton-Jacobi-Isaacs reachability for "
-                                            "pursuit-evasion games, with a wheel-slip robot pursuer.")
+                                            "pursuit-evasion games, with a wheel-slip robot pursuer. "
+                                            f"Scenario file format: the example {EXAMPLE}. "
+                                            "--traceback (anywhere) shows the traceback of an input error.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for add in SUBCOMMANDS:
@@ -912,17 +1175,31 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    Input errors (:class:`UsageError`, :class:`hjreach.InputError`) end it with one line on
+    stderr and status 2; with ``--traceback`` they show their traceback.  Any other
+    exception is a bug and is not caught.
+    """
+    from hjreach.errors import InputError
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    traceback = "--traceback" in argv
+    argv = [a for a in argv if a != "--traceback"]
     try:
         args = build_parser().parse_args(argv)
         return int(args.func(args) or 0)
-    except UsageError as exc:
-        msg = " ".join(str(exc).split())
-        print(f"{PROG}: error: {msg}", file=sys.stderr)
-        return EXIT_USAGE
-    except (ValueError, TypeError, MemoryError) as exc:
+    except (UsageError, InputError) as exc:
+        if traceback:
+            raise
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # the reader went away (`hjreach presets --json | head`): stop quietly, as Unix tools
+        # do on SIGPIPE; point stdout at devnull so the interpreter's final flush is silent too
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except OSError as exc:
         print(f"{PROG}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_USAGE

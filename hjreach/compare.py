@@ -36,6 +36,7 @@ from scipy.spatial import cKDTree
 from .grid import Grid
 from .mesh import zero_level_simplices
 from .result import Result
+from .errors import InputError, InputTypeError
 
 __all__ = ["Comparison", "compare_results", "load_any"]
 
@@ -52,9 +53,39 @@ def load_any(source, *, periodic=None) -> Result:
         if suffix == ".mat":
             from .matlab import load_mat_result
             return load_mat_result(path, periodic=periodic)
-        raise ValueError(f"result file must end in .npz or .mat, got {str(path)!r}")
-    raise TypeError(f"a result must be a hjreach.Result or a path to a .npz or .mat file, "
+        raise InputError(f"result file must end in .npz or .mat, got {str(path)!r}")
+    raise InputTypeError(f"a result must be a hjreach.Result or a path to a .npz or .mat file, "
                     f"got {type(source).__name__}")
+
+
+def _meta(result):
+    meta = getattr(result, "metadata", None)
+    return meta if isinstance(meta, dict) else {}
+
+
+def _frame_notes(ra, rb):
+    """Notes when A and B are not the same problem: other game, frame or parameters.
+
+    A node-by-node comparison of results in different frames (e.g. two cars in the pursuer's
+    and in the evader's frame) compares different states at each node, so a high agreement
+    means nothing; say so instead of letting the number stand alone.
+    """
+    ma, mb = _meta(ra), _meta(rb)
+    pa, pb = ma.get("parameters") or {}, mb.get("parameters") or {}
+    notes = []
+    if ma.get("game") and mb.get("game") and ma["game"] != mb["game"]:
+        notes.append(f"A is a {ma['game']} result and B a {mb['game']} result: their states are not the same "
+                     "quantities, so the agreement below compares unlike things")
+        return notes
+    fa, fb = pa.get("frame"), pb.get("frame")
+    if fa and fb and fa != fb:
+        notes.append(f"A is in the {fa}'s frame and B in the {fb}'s frame: each node means a different state "
+                     "in the two results, so the node-by-node agreement below does not measure whether they "
+                     "agree; bring one into the other's frame first (games.two_cars.swap_frame)")
+    diff = sorted(k for k in set(pa) & set(pb) if k != "frame" and pa[k] != pb[k])
+    if diff:
+        notes.append("the game parameters differ: " + ", ".join(f"{k} {pa[k]!r} vs {pb[k]!r}" for k in diff))
+    return notes
 
 
 @dataclass(frozen=True)
@@ -273,20 +304,21 @@ def compare_results(a, b, *, level=0.0, periodic=None) -> Comparison:
     try:
         level = float(level)
     except (TypeError, ValueError):
-        raise TypeError(f"level must be a number, got {level!r}") from None
+        raise InputTypeError(f"level must be a number, got {level!r}") from None
     if not math.isfinite(level):
-        raise ValueError(f"level must be finite, got {level!r}")
+        raise InputError(f"level must be finite, got {level!r}")
     ga, gb = ra.grid, rb.grid
     if ga.ndim != gb.ndim:
-        raise ValueError(f"cannot compare a {ga.ndim}-D result with a {gb.ndim}-D one")
+        raise InputError(f"cannot compare a {ga.ndim}-D result with a {gb.ndim}-D one")
     if ga.periodic != gb.periodic:
-        raise ValueError(f"the results differ in periodic axes: A {ga.periodic}, B {gb.periodic}")
+        raise InputError(f"the results differ in periodic axes: A {ga.periodic}, B {gb.periodic}")
     for k in range(ga.ndim):
         if ga.periodic[k] and not math.isclose(ga.hi[k] - ga.lo[k], gb.hi[k] - gb.lo[k], rel_tol=1e-9):
-            raise ValueError(f"axis {k}: the periods differ (A {ga.hi[k] - ga.lo[k]}, B {gb.hi[k] - gb.lo[k]})")
+            raise InputError(f"axis {k}: the periods differ (A {ga.hi[k] - ga.lo[k]}, B {gb.hi[k] - gb.lo[k]})")
     va = np.asarray(ra.value, dtype=np.float64)
     vb = np.asarray(rb.value, dtype=np.float64)
     notes = []
+    notes += _frame_notes(ra, rb)
     from .narrow_band import is_narrow_band, require_sign_only
 
     for r in (ra, rb):

@@ -54,6 +54,7 @@ import os
 
 from . import stencils
 from .codegen import load_generated_module, source_hash
+from .errors import InputError, InputTypeError
 
 __all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION", "Dissipation"]
 
@@ -82,7 +83,7 @@ class Dissipation(enum.IntEnum):
         for d in cls:
             if d.label == label:
                 return d
-        raise ValueError(f"dissipation must be one of {', '.join(d.label for d in cls)}, got {label!r}")
+        raise InputError(f"dissipation must be one of {', '.join(d.label for d in cls)}, got {label!r}")
 
 # Numba's OpenMP threading layer (GNU libgomp on Linux) decides how a worker thread waits
 # between parallel regions: spinning (``OMP_WAIT_POLICY=ACTIVE``), sleeping at once
@@ -363,10 +364,10 @@ def _source(ham, pb, order, weno, dmode, track):
 
 def _check_kernel_function(fn, role):
     if fn is None or not hasattr(fn, "py_func"):
-        raise TypeError(f"the dynamics' {role} must be a numba @njit function, got {fn!r}")
+        raise InputTypeError(f"the dynamics' {role} must be a numba @njit function, got {fn!r}")
     mod = inspect.getmodule(fn.py_func)
     if mod is None or getattr(mod, fn.__name__, None) is not fn:
-        raise TypeError(
+        raise InputTypeError(
             f"the dynamics' {role} {fn.__name__!r} must be a module-level function importable as "
             f"{fn.py_func.__module__}.{fn.__name__}"
         )
@@ -377,9 +378,9 @@ def _module(ham, pb, order, weno, dmode, track):
     _check_kernel_function(pb, "partial_bounds")
     order = tuple(int(k) for k in order)
     if sorted(order) != list(range(len(order))):
-        raise ValueError(f"order must be a permutation of 0..{len(order) - 1}, got {order}")
+        raise InputError(f"order must be a permutation of 0..{len(order) - 1}, got {order}")
     if dmode not in tuple(Dissipation):
-        raise ValueError(f"dmode must be one of {[int(d) for d in Dissipation]}, got {dmode!r}")
+        raise InputError(f"dmode must be one of {[int(d) for d in Dissipation]}, got {dmode!r}")
     dmode = Dissipation(dmode)
     weno, track = bool(weno), bool(track) or dmode != Dissipation.GLOBAL
     src = _source(ham, pb, order, weno, dmode, track)

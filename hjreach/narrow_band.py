@@ -50,6 +50,7 @@ from numba import njit, prange
 
 from . import stencils
 from .codegen import load_generated_module, source_hash
+from .errors import InputError
 from .kernels import KERNEL_VERSION, Dissipation, _check_kernel_function, _indent, node_loop_lines
 from .solver import _Stepper
 
@@ -75,7 +76,7 @@ def require_sign_only(result, what, level=0.0):
     """Refuse to use a narrow-band result's values as numbers: only the zero level set (the
     sign of V) is the dense solve's.  ``what`` names the operation in the message."""
     if is_narrow_band(result) and float(level) != 0.0:
-        raise ValueError(f"{what}: the result comes from a narrow-band solve, whose values away from the zero "
+        raise InputError(f"{what}: the result comes from a narrow-band solve, whose values away from the zero "
                          f"level are clamped (sign only); only level 0 is available, got level {level!r}. "
                          "Solve without narrow_band for other levels.")
 
@@ -83,7 +84,7 @@ def require_sign_only(result, what, level=0.0):
 def refuse_values(result, what):
     """Refuse an operation that hands out the value function itself (export as dense data)."""
     if is_narrow_band(result):
-        raise ValueError(f"{what}: the result comes from a narrow-band solve, whose values away from the zero "
+        raise InputError(f"{what}: the result comes from a narrow-band solve, whose values away from the zero "
                          "level are clamped (sign only) and would be read as the value function; solve "
                          "without narrow_band to export values")
 
@@ -160,7 +161,7 @@ def band_kernel(ham, pb, order, *, weno=True, dmode=0):
     _check_kernel_function(pb, "partial_bounds")
     order = tuple(int(k) for k in order)
     if dmode not in tuple(Dissipation):
-        raise ValueError(f"dmode must be one of {[int(d) for d in Dissipation]}, got {dmode!r}")
+        raise InputError(f"dmode must be one of {[int(d) for d in Dissipation]}, got {dmode!r}")
     dmode = Dissipation(dmode)
     src = _band_source(ham, pb, order, bool(weno), dmode)
     deps = (source_hash(ham.py_func), source_hash(pb.py_func), source_hash(stencils))

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError
 from .grid import Grid
 
 __all__ = ["Result", "ResultFileError", "atomic_write", "boundary_touch", "json_default"]
@@ -35,7 +36,7 @@ REQUIRED_METADATA = ("game", "parameters", "scheme", "time_integrator", "cfl", "
                      "wall_time_s", "compile_time_s", "version")
 
 
-class ResultFileError(ValueError):
+class ResultFileError(InputError):
     """A file that is not a readable hjreach result."""
 
 
@@ -79,6 +80,17 @@ class Result:
     hit_time: np.ndarray = None
     metadata: dict = field(default_factory=dict)
 
+    def __repr__(self):
+        times = np.asarray(self.times).ravel()
+        meta = self.metadata if isinstance(self.metadata, dict) else {}
+        what = meta.get("preset") or meta.get("game") or "result"
+        extra = [f"values at {len(times)} times" if self.values is not None else None,
+                 "hit_time" if self.hit_time is not None else None]
+        extra = "".join(f", {e}" for e in extra if e)
+        span = f"time-to-go {float(times[-1]):g} s" if times.size else "no times"
+        return (f"Result({what}, grid {'x'.join(map(str, self.grid.shape))}, {span}, "
+                f"{np.count_nonzero(np.asarray(self.value) <= 0)} nodes in the set{extra})")
+
     # -------------------------------------------------------------- set measures
     @property
     def inside(self) -> np.ndarray:
@@ -86,7 +98,11 @@ class Result:
         return self.value <= 0
 
     def volume(self) -> float:
-        """Measure of the set: nodes with ``V <= 0`` times the cell volume."""
+        """Measure of the set: nodes with ``V <= 0`` times the cell volume.
+
+        In the product of the axes' units (``m²·rad`` for the two-cars game's ``x, y, psi``;
+        ``m²`` for the Homicidal Chauffeur); :func:`hjreach.plotting.volume_unit` spells it.
+        """
         return float(np.count_nonzero(self.value <= 0)) * self.grid.cell_volume
 
     def value_at(self, points):
@@ -102,7 +118,7 @@ class Result:
         """Write the result as ``.npz`` (atomically); returns the path."""
         path = Path(path)
         if path.suffix != ".npz":
-            raise ValueError(f"result path must end in .npz, got {str(path)!r}")
+            raise InputError(f"result path must end in .npz, got {str(path)!r}")
         arrays = {
             "value": np.asarray(self.value),
             "periodic": np.array(self.grid.periodic, dtype=bool),
@@ -120,7 +136,7 @@ class Result:
         return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays), suffix=".npz.tmp")
 
     @classmethod
-    def load(cls, path) -> "Result":
+    def load(cls, path) -> Result:
         """Read a result written by :meth:`save`; raises :class:`ResultFileError` if the
         file is missing, corrupt or not an hjreach result."""
         path = Path(path)

@@ -19,11 +19,13 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from . import moving as _moving
 from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
 from .kernels import Dissipation, bound_kernel, stage_kernel
 from .result import Result
+from .errors import InputError, InputTypeError
 
 __all__ = ["SolverSettings", "solve", "TIME_INTEGRATORS", "DISSIPATIONS", "Dissipation", "MODES"]
 
@@ -39,7 +41,7 @@ _STEP_LIMIT = 10_000_000
 
 def _choice(name, value, allowed):
     if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
+        raise InputError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
 
 
 def _check_band(width, scheme):
@@ -47,7 +49,7 @@ def _check_band(width, scheme):
         return
     low = stencils.get_scheme(scheme).half_width + 2
     if isinstance(width, bool) or not isinstance(width, (int, np.integer)) or width < low:
-        raise ValueError(f"narrow_band must be None or a whole number of cells >= {low} for scheme "
+        raise InputError(f"narrow_band must be None or a whole number of cells >= {low} for scheme "
                          f"{scheme!r} (stencil half-width + 2), got {width!r}")
 
 
@@ -93,20 +95,20 @@ class SolverSettings:
         try:
             cfl = float(self.cfl)
         except (TypeError, ValueError):
-            raise ValueError(f"cfl must be a number in (0, 1], got {self.cfl!r}") from None
+            raise InputError(f"cfl must be a number in (0, 1], got {self.cfl!r}") from None
         if not (0.0 < cfl <= 1.0):
-            raise ValueError(f"cfl must be in (0, 1], got {self.cfl!r}")
+            raise InputError(f"cfl must be in (0, 1], got {self.cfl!r}")
         object.__setattr__(self, "cfl", cfl)
         _check_band(self.narrow_band, self.scheme)
 
     @classmethod
-    def accuracy(cls, name: str, **kwargs) -> "SolverSettings":
+    def accuracy(cls, name: str, **kwargs) -> SolverSettings:
         """Named pairings of space and time order: low (upwind1 + rk1), medium (eno2 + rk2),
         high (eno3 + rk3), very_high (weno5 + rk3)."""
         table = {"low": ("upwind1", "rk1"), "medium": ("eno2", "rk2"), "high": ("eno3", "rk3"),
                  "very_high": ("weno5", "rk3")}
         if name not in table:
-            raise ValueError(f"accuracy must be one of {', '.join(table)}, got {name!r}")
+            raise InputError(f"accuracy must be one of {', '.join(table)}, got {name!r}")
         scheme, rk = table[name]
         return cls(scheme=scheme, time_integrator=rk, **kwargs)
 
@@ -168,13 +170,13 @@ def _init_hit(v, hit):
 def _check_array(name, arr, grid):
     arr = np.asarray(arr)
     if arr.shape != grid.shape:
-        raise ValueError(f"{name} must have the grid's shape {grid.shape}, got {arr.shape}")
+        raise InputError(f"{name} must have the grid's shape {grid.shape}, got {arr.shape}")
     if not np.issubdtype(arr.dtype, np.number):
-        raise TypeError(f"{name} must be numeric, got dtype {arr.dtype}")
+        raise InputTypeError(f"{name} must be numeric, got dtype {arr.dtype}")
     if np.isnan(arr).any():
-        raise ValueError(f"{name} contains NaN at {int(np.isnan(arr).sum())} grid node(s)")
+        raise InputError(f"{name} contains NaN at {int(np.isnan(arr).sum())} grid node(s)")
     if np.isinf(arr).any():
-        raise ValueError(f"{name} contains infinite values; use a signed distance")
+        raise InputError(f"{name} contains infinite values; use a signed distance")
     return arr
 
 
@@ -182,14 +184,14 @@ def _output_times(times, horizon):
     if times is None:
         return np.array([horizon])
     if isinstance(times, str):
-        raise ValueError(f"times must be None or a sequence of output times, got {times!r}")
+        raise InputError(f"times must be None or a sequence of output times, got {times!r}")
     t = np.asarray(times, dtype=np.float64).ravel()
     if t.size == 0 or not np.all(np.isfinite(t)):
-        raise ValueError(f"times must be a non-empty sequence of finite numbers, got {times!r}")
+        raise InputError(f"times must be a non-empty sequence of finite numbers, got {times!r}")
     if np.any(t <= 0) or np.any(t > horizon * (1 + 1e-12)):
-        raise ValueError(f"times must lie in (0, horizon={horizon}], got {t.tolist()}")
+        raise InputError(f"times must lie in (0, horizon={horizon}], got {t.tolist()}")
     if np.any(np.diff(t) <= 0):
-        raise ValueError(f"times must be strictly increasing, got {t.tolist()}")
+        raise InputError(f"times must be strictly increasing, got {t.tolist()}")
     if t[-1] < horizon:
         t = np.append(t, horizon)
     return t
@@ -197,28 +199,28 @@ def _output_times(times, horizon):
 
 def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol):
     if not isinstance(grid, Grid):
-        raise TypeError(f"grid must be an hjreach.Grid, got {type(grid).__name__}")
+        raise InputTypeError(f"grid must be an hjreach.Grid, got {type(grid).__name__}")
     if not isinstance(dynamics, Dynamics):
-        raise TypeError(f"dynamics must be an hjreach.Dynamics, got {type(dynamics).__name__}")
+        raise InputTypeError(f"dynamics must be an hjreach.Dynamics, got {type(dynamics).__name__}")
     if dynamics.ndim != grid.ndim:
-        raise ValueError(f"dynamics has {dynamics.ndim} states {dynamics.state_names} but the grid has "
+        raise InputError(f"dynamics has {dynamics.ndim} states {dynamics.state_names} but the grid has "
                          f"{grid.ndim} axes")
     if settings is None:
         settings = SolverSettings()
     if not isinstance(settings, SolverSettings):
-        raise TypeError(f"settings must be an hjreach.SolverSettings, got {type(settings).__name__}")
+        raise InputTypeError(f"settings must be an hjreach.SolverSettings, got {type(settings).__name__}")
     _choice("mode", mode, MODES)
     _choice("keep", keep, ("last", "all"))
     try:
         horizon = float(horizon)
     except (TypeError, ValueError):
-        raise ValueError(f"horizon must be a number > 0, got {horizon!r}") from None
+        raise InputError(f"horizon must be a number > 0, got {horizon!r}") from None
     if not (math.isfinite(horizon) and horizon > 0):
-        raise ValueError(f"horizon must be a finite number > 0, got {horizon}")
+        raise InputError(f"horizon must be a finite number > 0, got {horizon}")
     hw = stencils.get_scheme(settings.scheme).half_width
     for k, n in enumerate(grid.shape):
         if n < 2 * hw + 1:
-            raise ValueError(f"grid axis {k} has {n} points but scheme {settings.scheme!r} needs at least "
+            raise InputError(f"grid axis {k} has {n} points but scheme {settings.scheme!r} needs at least "
                              f"{2 * hw + 1}")
     target = _check_array("target", target, grid)
     if obstacle is not None:
@@ -226,7 +228,7 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
     if convergence_tol is not None:
         convergence_tol = float(convergence_tol)
         if not convergence_tol > 0:
-            raise ValueError(f"convergence_tol must be > 0, got {convergence_tol}")
+            raise InputError(f"convergence_tol must be > 0, got {convergence_tol}")
     return settings, horizon, target, obstacle, convergence_tol
 
 
@@ -432,16 +434,18 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     grid : Grid
     dynamics : Dynamics
         The game (Hamiltonian and dissipation bounds).
-    target : ndarray, grid shape
-        Target set as a value array, negative inside (a signed distance is best).
+    target : ndarray (grid shape), callable(tau) or TimeVarying
+        Target set as a value array, negative inside (a signed distance is best); or a
+        target that changes with the time-to-go (see :mod:`hjreach.moving`; tubes only).
     horizon : float
         Final time-to-go (seconds, in the game's time unit), > 0.
     settings : SolverSettings, optional
     mode : {"brt", "brs"}
         Tube (the set of states that reach the target at *some* time-to-go up to the
         horizon) or set (reach it *at* the horizon).
-    obstacle : ndarray, optional
-        States with ``obstacle < 0`` are forbidden to the pursuer (reach-avoid).
+    obstacle : ndarray, callable(tau) or TimeVarying, optional
+        States with ``obstacle < 0`` are forbidden to the pursuer (reach-avoid); may change
+        with the time-to-go like the target.
     times : sequence of float, optional
         Output times in (0, horizon]; the horizon is always the last.
     keep : {"last", "all"}
@@ -463,6 +467,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     -------
     Result
     """
+    moving_target, moving_obstacle, target, obstacle = _moving.split(grid, target, obstacle, horizon, mode)
     settings, horizon, target, obstacle, convergence_tol = _validate(
         grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol)
     out_times = _output_times(times, horizon)
@@ -501,6 +506,9 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
             new, dt, spare = stepper.step(V, bufs, remaining)
             if dt >= remaining * (1 - 1e-12):
                 dt = remaining
+            if moving_target is not None or moving_obstacle is not None:
+                _moving.impose(stepper, new, moving_target, moving_obstacle, obst,
+                               t_out if dt == remaining else tau + dt)
             if post_step:  # obstacle, hitting time, largest change: one pass, only when asked for
                 change = stepper.post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
             bufs = spare
@@ -520,6 +528,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         if converged:
             break
     wall = time.perf_counter() - t0
+    boundary_rate = _moving.boundary_rate(stepper, V, bufs[0], obst if obstacle is not None else None)
 
     meta = {
         "game": getattr(dynamics, "name", type(dynamics).__name__),
@@ -541,6 +550,11 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         "wall_time_s": wall,
         "compile_time_s": compile_time,
         "obstacle": obstacle is not None,
+        "moving_target": moving_target is not None,
+        "moving_obstacle": moving_obstacle is not None,
+        # largest |dV/dtau| within 3 cells of the set's boundary at the final time (1/s x V's
+        # unit): how fast the boundary still moves; ~0 for a tube that has stopped growing
+        "boundary_rate": boundary_rate,
         "version": _version(),
         **stepper.metadata(V),
     }

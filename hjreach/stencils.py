@@ -32,6 +32,7 @@ import numpy as np
 from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic
+from .errors import InputError
 
 __all__ = ["SCHEMES", "SCHEME_REGISTRY", "Scheme", "get_scheme", "HALF_WIDTH", "scheme_code", "derivatives",
            "weno_global_eps"]
@@ -82,7 +83,7 @@ def get_scheme(name: str) -> Scheme:
     try:
         return SCHEME_REGISTRY[name]
     except (KeyError, TypeError):
-        raise ValueError(f"scheme must be one of {', '.join(SCHEME_REGISTRY)}, got {name!r}") from None
+        raise InputError(f"scheme must be one of {', '.join(SCHEME_REGISTRY)}, got {name!r}") from None
 
 
 def scheme_code(name: str) -> int:
@@ -596,9 +597,9 @@ def derivatives(values, grid, axis, scheme="weno5", weno_epsilon="local"):
     code = rec.code
     values = grid.check_values(values).astype(np.float64)
     if not 0 <= axis < grid.ndim:
-        raise ValueError(f"axis must be in 0..{grid.ndim - 1}, got {axis}")
+        raise InputError(f"axis must be in 0..{grid.ndim - 1}, got {axis}")
     if weno_epsilon not in ("local", "global"):
-        raise ValueError(f"weno_epsilon must be 'local' or 'global', got {weno_epsilon!r}")
+        raise InputError(f"weno_epsilon must be 'local' or 'global', got {weno_epsilon!r}")
     eps = -1.0
     if weno_epsilon == "global":
         eps = float(weno_global_eps(values, grid.spacing, grid.periodic)[axis])
