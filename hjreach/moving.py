@@ -183,6 +183,9 @@ def boundary_rate(stepper, V, scratch, obst=None, cells=3.0):
     stepper.rate(V, scratch)
     width = cells * float(np.max(stepper.dx))
     near = np.abs(V) < width
+    band = getattr(stepper, "mask", None)  # a narrow-band solve: rates exist on its band only
+    if band is not None:
+        near &= band.view(np.bool_)
     if obst is not None and obst.size == V.size:
         near &= V > -obst + 1e-12 * width
     if not np.any(near):

@@ -471,6 +471,9 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     settings, horizon, target, obstacle, convergence_tol = _validate(
         grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol)
     out_times = _output_times(times, horizon)
+    if settings.narrow_band is not None and (moving_target is not None or moving_obstacle is not None):
+        raise InputError("narrow_band cannot follow a moving target or obstacle (they can create parts of the "
+                         "set away from the band); solve without narrow_band")
     grid.check_memory(settings.dtype)
 
     t_compile = time.perf_counter()

@@ -263,3 +263,12 @@ def test_cli_option(tmp_path, capsys):
                      str(tmp_path / "r.npz"), "--narrow-band", "--quiet"]) == 0
     r = hjreach.Result.load(tmp_path / "r.npz")
     assert r.metadata["narrow_band"]["width_cells"] == 10
+
+
+def test_moving_target_is_refused():
+    from hjreach.moving import translating
+
+    g = hjreach.Grid((-1, -1), (1, 1), (31, 31))
+    moving = translating(lambda off: ball(g, (float(off[0]), 0.0), 0.3), 1.0, (0.5, 0.0))
+    with pytest.raises(hjreach.InputError, match="narrow_band cannot follow a moving target"):
+        hjreach.solve(g, ExpandingFront(1.0), moving, 1.0, settings=hjreach.SolverSettings(narrow_band=6))

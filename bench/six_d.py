@@ -1,0 +1,107 @@
+"""The 6-D two-pursuers game (:mod:`games.two_pursuers`): time, ns per point-stage, memory.
+
+Run from the repository root::
+
+    python -m bench.six_d --n 13,15            # N^6 nodes each, float32, WENO5 + RK3
+    python -m bench.six_d --n 25 --horizon 1   # the 25^6 = 244 M node goal (long)
+    python -m bench.six_d --fit 24             # the largest N^6 whose solve fits in 24 GiB
+
+Each N runs in a child process (so its peak resident memory, ``ru_maxrss``, is its own):
+compile first on a 7^6 grid, then one solve.  Reported: steps, wall time of the solve
+(compile excluded), ns per grid point per RK stage, peak RSS, and the arrays of the grid's
+size that peak stands for.  ``--fit`` only does arithmetic: the bytes per node a float32
+solve holds (measured at the largest N run, or 26 by default: the float64 target the game
+builds, its float32 internal copy, two RK buffers and the output copy) into the budget.
+Writes ``bench/out/six_d-<time>.json``.  CI never runs this.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+OUT = ROOT / "bench" / "out"
+
+
+def child(n, horizon, band):
+    import hjreach
+    from games.two_pursuers import DOMAIN, TwoPursuers
+
+    lo, hi, per = DOMAIN
+    game = TwoPursuers()
+    settings = hjreach.SolverSettings(dtype="float32", narrow_band=band)
+    small = hjreach.Grid(lo, hi, (7,) * 6, per)
+    hjreach.solve(small, game, game.target(small), 0.01, settings=settings)  # compile / load
+    g = hjreach.Grid(lo, hi, (n,) * 6, per)
+    g.check_memory("float32")
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    r = hjreach.solve(g, game, game.target(g), horizon, settings=settings)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    m = r.metadata
+    out = {"n": n, "nodes": g.size, "horizon": horizon, "steps": m["steps"], "wall_s": m["wall_time_s"],
+           "compile_s": m["compile_time_s"], "ns_per_point_stage": m["wall_time_s"] / (g.size * 3 * m["steps"]) * 1e9,
+           "peak_rss_bytes": peak, "rss_before_bytes": base,
+           "grid_arrays_at_peak_float32": (peak - base) / (4 * g.size) if peak > base else None,
+           "volume_nodes": int((r.value <= 0).sum()), "narrow_band": m.get("narrow_band")}
+    print(json.dumps(out))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--n", default="13", help="comma list of points per axis")
+    ap.add_argument("--horizon", type=float, default=None, help="default: the game's benchmark horizon (1 s)")
+    ap.add_argument("--narrow-band", type=int, default=None)
+    ap.add_argument("--fit", type=float, default=None, help="memory budget in GiB for the largest-grid estimate")
+    ap.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.child:
+        n, horizon, band = args.child
+        child(int(n), float(horizon), None if band == "none" else int(band))
+        return 0
+    from games.two_pursuers import HORIZON
+
+    horizon = args.horizon or HORIZON
+    rows = []
+    for n in [int(x) for x in args.n.split(",") if x]:
+        cmd = [sys.executable, "-m", "bench.six_d", "--child", str(n), str(horizon),
+               "none" if args.narrow_band is None else str(args.narrow_band)]
+        p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        if p.returncode:
+            print(p.stderr[-2000:], file=sys.stderr)
+            continue
+        row = json.loads(p.stdout.strip().splitlines()[-1])
+        rows.append(row)
+        print(f"6-D {n}^6 = {row['nodes']:,} nodes: {row['steps']} steps, {row['wall_s']:.1f} s, "
+              f"{row['ns_per_point_stage']:.1f} ns/point-stage, peak RSS {row['peak_rss_bytes'] / 2**30:.2f} GiB",
+              flush=True)
+    report = {"load": os.getloadavg(), "rows": rows,
+              "note": "machine shared with other processes; absolute times are noisy"}
+    if args.fit:
+        per_node = 26.0
+        if rows and rows[-1]["peak_rss_bytes"] > rows[-1]["rss_before_bytes"]:
+            per_node = (rows[-1]["peak_rss_bytes"] - rows[-1]["rss_before_bytes"]) / rows[-1]["nodes"]
+        budget = args.fit * 2**30
+        n = 1
+        while (n + 1) ** 6 * per_node <= budget:
+            n += 1
+        report["fit"] = {"budget_gib": args.fit, "bytes_per_node": per_node, "largest_n": n, "nodes": n ** 6}
+        print(f"largest N^6 in {args.fit:g} GiB at {per_node:.1f} bytes/node: N = {n} ({n ** 6:,} nodes)")
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / f"six_d-{time.strftime('%Y%m%d-%H%M%S')}.json"
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(report, indent=2))
+    os.replace(tmp, path)
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
