@@ -39,7 +39,8 @@ def test_far_second_pursuer_slice_is_air3d():
     T = 0.5
     g6 = hjreach.Grid(lo3 + lo3, hi3 + hi3, n3 + nb, per3 + per3)
     g3 = hjreach.Grid(lo3, hi3, n3, per3)
-    six = hjreach.solve(g6, TwoPursuers(), TwoPursuers().target(g6), T, settings=hjreach.SolverSettings(dtype="float32"))
+    six = hjreach.solve(g6, TwoPursuers(), TwoPursuers().target(g6), T,
+                        settings=hjreach.SolverSettings(dtype="float32"))
     air = TwoCars(5.0, 5.0, 5.0, w1_max=1.0, w2_max=1.0, frame="evader")
     three = hjreach.solve(g3, air, air.target(g3), T)
     ib = (nb[0] - 1, nb[1] // 2, 0)  # x = 20, y = 0, psi = 0
