@@ -299,27 +299,11 @@ class HomicidalChauffeur(Game):
         """``g = v2 / v1``."""
         return self.v2 / self.v1
 
-    @property
-    def pursuer_speed(self) -> float:
-        return self.v1
-
-    @property
-    def evader_speed(self) -> float:
-        return self.v2
-
-    @property
-    def pursuer_turn_rate(self) -> float:
-        """Pursuer's turn-rate bound ``v1 / R`` (rad/s)."""
-        return self.v1 / self.R
-
-    @property
-    def evader_turn_rate(self) -> float:
-        """The evader picks its direction freely: ``inf``."""
-        return math.inf
-
-    @property
-    def capture_radius(self) -> float:
-        return self.l
+    pursuer_speed = property(lambda self: self.v1, doc="Pursuer speed v1 (m/s).")
+    evader_speed = property(lambda self: self.v2, doc="Evader speed v2 (m/s).")
+    pursuer_turn_rate = property(lambda self: self.v1 / self.R, doc="Pursuer's turn-rate bound v1 / R (rad/s).")
+    evader_turn_rate = property(lambda self: math.inf, doc="The evader picks its direction freely: inf.")
+    capture_radius = property(lambda self: self.l, doc="Capture radius l (m).")
 
     @classmethod
     def pursuer_overrides(cls, speed, turn_rate) -> dict:
@@ -335,6 +319,21 @@ class HomicidalChauffeur(Game):
     def whole_plane_capture(self) -> bool:
         """Criterion (6.2) for these parameters."""
         return capture_margin(self.speed_ratio, self.l / self.R) > 0.0
+
+    def boundary_advice(self, horizon: float):
+        """What to say when the set reaches the domain edge (None: the generic advice).
+
+        When (6.2) holds the capture region is the whole plane: the tube keeps growing and
+        reaches any domain's edge once the horizon is long enough, so a larger domain only
+        postpones the touch.
+        """
+        if not self.whole_plane_capture():
+            return None
+        return (f"expected here: (6.2) holds for these parameters, so the capture region is the whole plane and "
+                f"the tube grows until it fills any domain; by {horizon:g} s it has reached the edge, and near "
+                "the edge the set is cut by the domain (a larger domain only moves the touch to a later time). "
+                "To see the tube before it reaches the edge, solve with --times and read the earlier times, "
+                "or a shorter --horizon")
 
     # ------------------------------------------------------------------ controls
     def optimal_controls(self, x, p):

@@ -120,6 +120,8 @@ class Scenario:
             raise InputError(f"the grid has {grid.ndim} axes but game {self.game} has {ndim} states "
                              f"({', '.join(dyn.state_names)})")
         try:
+            if isinstance(self.horizon, (bool, np.bool_, str, bytes)):
+                raise TypeError  # booleans and text are not numbers of seconds
             horizon = float(self.horizon)
         except (TypeError, ValueError):
             raise InputTypeError(f"horizon must be a number of seconds, got {self.horizon!r}") from None
@@ -310,7 +312,8 @@ def solve_scenario(scenario: Scenario, *, settings=None, progress=None, times=No
                                      "preset": scenario.name, "scenario": scenario.to_dict(),
                                      "units": dict(zip(dyn.state_names, dyn.state_units))},
                            **extra)
-    check_boundary(result, dyn.state_names, warn=warn)
+    advice = dyn.boundary_advice(horizon) if hasattr(dyn, "boundary_advice") else None
+    check_boundary(result, dyn.state_names, warn=warn, advice=advice)
     return result
 
 

@@ -49,8 +49,8 @@ Homicidal Chauffeur game whose capture region is the whole plane) store the time
 Commands are held over each simulation step ``dt`` (zero-order hold) and capture is
 detected along each step's chord, so capture instants are exact to ``O(v w dt^2)``.
 
-Where a feedback from an interpolated gradient misleads: on *dispersal surfaces* (e.g. the
-mirror plane ``y = 0, psi = pi`` of a head-on meeting of two cars), the value has a kink,
+Where a feedback from an interpolated gradient misleads: on *dispersal surfaces* (e.g. a
+head-on meeting where turning left and turning right are equally good), the value has a kink,
 the central difference gradient averages the two sides and neither player gets a clear direction; and
 within about a cell of the set boundary the numerical value itself carries the scheme's
 error.  The margin keeps samples away from the boundary; the misses listed in a report
@@ -67,7 +67,7 @@ import hjreach
 from hjreach.errors import InputError, InputTypeError, number
 
 from .base import GAMES, make_game
-from .joint_play import STRATEGIES, JointOptimalPlay, make_play, time_dependent  # noqa: F401
+from .joint_play import STRATEGIES, JointOptimalPlay, hit_time_values, make_play, time_dependent  # noqa: F401
 from .play_policy import play_policy
 from .reach_avoid import first_obstacle_entry, result_custom_target, result_obstacle
 from .pursuers import PURSUERS, make_pursuer, result_friction
@@ -295,8 +295,7 @@ def validate_result(result, *, pursuer: str = "kinematic", samples: int = 100, m
     outs, v_out = sample_states(result, "outside", samples, margin=margin, band=band, rng=rng)
     hit = None
     if result.hit_time is not None:
-        h = np.asarray(result.hit_time, dtype=np.float64)
-        hit = np.where(np.isfinite(h), h, horizon)
+        hit = hit_time_values(result, horizon)
     policy_info = play_policy(result, policy, path)
     time_dep = policy_info["time_dependent"]
     if result_custom_target(result) is not None:

@@ -46,7 +46,8 @@ from matplotlib.patches import Circle, Patch
 
 from .grid import Grid
 from .result import Result, atomic_write
-from .errors import InputError, InputTypeError
+from .errors import InputError, InputTypeError, number
+from .outputs import check_output_path
 
 __all__ = ["plot_result", "plot_capture_region", "plot_slices", "plot_isochrones", "default_slices",
            "slice_value", "axis_labels", "volume_unit", "isochrone_levels", "render_surface",
@@ -77,23 +78,11 @@ def _check_result(result, ndims, what):
 
 
 def _check_png(path):
-    path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise InputError(f"figure path must end in .png, got {str(path)!r}")
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"output folder {str(folder)!r} of {str(path)!r} does not exist")
-    return path
+    return Path(check_output_path(path, ".png", "figure path"))
 
 
 def _check_number(name, value, positive=False):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise InputTypeError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(value) or (positive and value <= 0):
-        raise InputError(f"{name} must be a finite number{' > 0' if positive else ''}, got {value!r}")
-    return value
+    return number(name, value, positive=positive)
 
 
 def _check_pursuer(pursuer):
@@ -233,8 +222,16 @@ def _draw_value_map(fig, ax, x, y, v, level, colorbar=True):
     mesh = ax.pcolormesh(x, y, v.T, cmap="RdBu_r", norm=TwoSlopeNorm(vcenter=level, vmin=lo, vmax=hi),
                          shading="auto", rasterized=True)
     if colorbar:
-        fig.colorbar(mesh, ax=ax, shrink=0.85, label="value V (< level inside the set)")
+        cb = fig.colorbar(mesh, ax=ax, shrink=0.85, label="value V (< level inside the set)")
+        ticks = _diverging_ticks(lo, level, hi)
+        cb.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
     return mesh
+
+
+def _diverging_ticks(lo, level, hi):
+    """Ticks on both sides of a two-slope colour bar (its default puts none on the short side)."""
+    ticks = np.concatenate([np.linspace(lo, level, 3), np.linspace(level, hi, 5)])
+    return sorted({float(f"{t:.3g}") for t in ticks})
 
 
 def _draw_players(ax, grid, capture_radius, pursuer, capture_center, pursuer_label="pursuer"):
@@ -681,7 +678,9 @@ def slices_figure(result, *, slices=None, surface=True, capture_radius=None, pur
             ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
         slice_axes.append(ax)
     if style == "value":
-        fig.colorbar(m, ax=slice_axes, shrink=0.8, label="value V (< level inside the set)")
+        cb = fig.colorbar(m, ax=slice_axes, shrink=0.8, label="value V (< level inside the set)")
+        ticks = _diverging_ticks(m.norm.vmin, level, m.norm.vmax)
+        cb.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
     if surface:
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 

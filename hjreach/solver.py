@@ -23,11 +23,12 @@ from . import moving as _moving
 from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
+from .guard import STEP_LIMIT, SolveError, StepGuard, check_dynamics, check_problem, feasibility
 from .kernels import Dissipation, bound_kernel, stage_kernel
 from .result import Result
 from .errors import InputError, InputTypeError
 
-__all__ = ["SolverSettings", "solve", "TIME_INTEGRATORS", "DISSIPATIONS", "Dissipation", "MODES"]
+__all__ = ["SolverSettings", "solve", "SolveError", "TIME_INTEGRATORS", "DISSIPATIONS", "Dissipation", "MODES"]
 
 #: Registry of TVD Runge-Kutta integrators (Shu-Osher form): name -> order.
 TIME_INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3}
@@ -36,11 +37,11 @@ TIME_INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3}
 DISSIPATIONS = {d.label: d for d in Dissipation}
 MODES = ("brt", "brs")
 DTYPES = ("float64", "float32")
-_STEP_LIMIT = 10_000_000
+_STEP_LIMIT = STEP_LIMIT
 
 
 def _choice(name, value, allowed):
-    if value not in allowed:
+    if not isinstance(value, str) or value not in allowed:
         raise InputError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
 
 
@@ -92,6 +93,8 @@ class SolverSettings:
         _choice("dissipation", self.dissipation, tuple(DISSIPATIONS))
         _choice("dtype", self.dtype, DTYPES)
         _choice("weno_epsilon", self.weno_epsilon, ("local", "global"))
+        if isinstance(self.cfl, (bool, np.bool_, str, bytes)):
+            raise InputError(f"cfl must be a number in (0, 1], got {self.cfl!r}")
         try:
             cfl = float(self.cfl)
         except (TypeError, ValueError):
@@ -183,8 +186,9 @@ def _check_array(name, arr, grid):
 def _output_times(times, horizon):
     if times is None:
         return np.array([horizon])
-    if isinstance(times, str):
-        raise InputError(f"times must be None or a sequence of output times, got {times!r}")
+    if isinstance(times, str) or any(isinstance(v, (bool, np.bool_, str))
+                                     for v in np.ravel(np.asarray(times, dtype=object))):
+        raise InputError(f"times must be None or a sequence of output times (numbers), got {times!r}")
     t = np.asarray(times, dtype=np.float64).ravel()
     if t.size == 0 or not np.all(np.isfinite(t)):
         raise InputError(f"times must be a non-empty sequence of finite numbers, got {times!r}")
@@ -211,6 +215,8 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
         raise InputTypeError(f"settings must be an hjreach.SolverSettings, got {type(settings).__name__}")
     _choice("mode", mode, MODES)
     _choice("keep", keep, ("last", "all"))
+    if isinstance(horizon, (bool, np.bool_, str, bytes)):
+        raise InputError(f"horizon must be a number > 0, got {horizon!r}")
     try:
         horizon = float(horizon)
     except (TypeError, ValueError):
@@ -225,7 +231,10 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
     target = _check_array("target", target, grid)
     if obstacle is not None:
         obstacle = _check_array("obstacle", obstacle, grid)
+    check_problem(grid, dynamics, target)
     if convergence_tol is not None:
+        if isinstance(convergence_tol, (bool, np.bool_, str, bytes)):
+            raise InputError(f"convergence_tol must be a number > 0, got {convergence_tol!r}")
         convergence_tol = float(convergence_tol)
         if not convergence_tol > 0:
             raise InputError(f"convergence_tol must be > 0, got {convergence_tol}")
@@ -357,11 +366,13 @@ class _Stepper:
         K, Y = bufs
         if self.fixed_bound:
             bound = self.cfl_bound()
+            self.last_bound = bound
             dt = self.settings.cfl / bound if bound > 0 else np.inf
             dt = min(dt, dt_max)
             self.rate(V, K, True, V, dt, 0.0, 1.0)  # K = V + dt L(V) in the same pass
         else:
             bound = self.rate(V, K)
+            self.last_bound = bound
             dt = self.settings.cfl / bound if bound > 0 else np.inf
             dt = min(dt, dt_max)
             _axpy(V, K, dt)  # K = V + dt L(V)
@@ -426,7 +437,7 @@ def _make_stepper(grid, dynamics, settings, mode):
 
 def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacle=None, times=None,
           keep="last", convergence_tol=None, hitting_time=False, progress=None, metadata=None,
-          max_steps=_STEP_LIMIT):
+          max_steps=None, force=None):
     """Compute a backward reachable tube or set.
 
     Parameters
@@ -460,8 +471,20 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         Called after every step.
     metadata : dict, optional
         Merged into the result's metadata (``game``, ``parameters``, ...).
-    max_steps : int
-        Guard against runaway solves.
+    max_steps : int, optional
+        Stop with :class:`hjreach.SolveError` after this many steps (default
+        :data:`hjreach.guard.STEP_LIMIT`, none when ``force``).
+    force : bool, optional
+        Go on even when the up-front estimate (steps from the CFL bound at ``tau = 0``,
+        memory with the kept snapshots) exceeds its limits (see :mod:`hjreach.guard`).  Default:
+        False, or True inside :func:`hjreach.guard.allow_large`.
+
+    Raises
+    ------
+    SolveError
+        Before the solve: the game's functions fail the spot checks, or the estimate is
+        beyond the limits.  During it: non-finite values, a non-finite or zero CFL bound,
+        or unstable growth (the message names the step, ``tau``, ``dt`` and the node).
 
     Returns
     -------
@@ -470,16 +493,18 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     moving_target, moving_obstacle, target, obstacle = _moving.split(grid, target, obstacle, horizon, mode)
     settings, horizon, target, obstacle, convergence_tol = _validate(
         grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol)
+    force = _force(force)
     out_times = _output_times(times, horizon)
     if settings.narrow_band is not None and (moving_target is not None or moving_obstacle is not None):
         raise InputError("narrow_band cannot follow a moving target or obstacle (they can create parts of the "
                          "set away from the band); solve without narrow_band")
-    grid.check_memory(settings.dtype)
+    max_steps = _preflight_memory(grid, settings, out_times, keep, hitting_time, max_steps, force)
 
     t_compile = time.perf_counter()
     stepper = _make_stepper(grid, dynamics, settings, mode)
     stepper.warm_up()
     compile_time = time.perf_counter() - t_compile
+    guard = _preflight(grid, dynamics, stepper, target, obstacle, settings, horizon, out_times, force)
 
     V = stepper.to_internal(target)
     bufs = (np.empty_like(V), np.empty_like(V))
@@ -504,9 +529,11 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     for t_out in out_times:
         while tau < t_out * (1 - 1e-14):
             if steps >= max_steps:
-                raise RuntimeError(f"solve stopped after max_steps={max_steps} steps at tau={tau}")
+                raise SolveError(f"solve stopped after max_steps={max_steps} steps at tau = {tau:.6g} s of "
+                                 f"{horizon:g} s (nothing was written)")
             remaining = t_out - tau
             new, dt, spare = stepper.step(V, bufs, remaining)
+            guard.bound(stepper.last_bound, steps + 1, tau, dt)
             if dt >= remaining * (1 - 1e-12):
                 dt = remaining
             if moving_target is not None or moving_obstacle is not None:
@@ -519,12 +546,15 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
             stepper.after_step(V, bufs)
             tau = t_out if dt == remaining else tau + dt
             steps += 1
+            guard.values(V, steps, tau, dt)
             dt_min, dt_max_seen = min(dt_min, dt), max(dt_max_seen, dt)
             if progress is not None:
                 progress(tau, horizon, steps)
             if convergence_tol is not None and change / dt < convergence_tol:
                 converged = True
                 break
+        if steps:
+            guard.values(V, steps, tau, dt, force=True)
         if keep == "all":
             kept.append(stepper.output(V))
             kept_times.append(tau)
@@ -571,6 +601,44 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         hit_time=stepper.to_game(hit) if hit is not None else None,
         metadata=meta,
     )
+
+
+def _force(force):
+    from .guard import forced
+
+    if force is None:
+        return forced()
+    if not isinstance(force, (bool, np.bool_)):
+        raise InputTypeError(f"force must be True or False, got {force!r}")
+    return bool(force)
+
+
+def _preflight_memory(grid, settings, out_times, keep, hitting_time, max_steps, force):
+    """Memory estimate (before compiling) and the step limit of the loop."""
+    feasibility(grid, settings.dtype, None, settings.cfl, None, kept=len(out_times) + 1 if keep == "all" else 0,
+                hitting_time=hitting_time, force=force)
+    if max_steps is None:
+        return math.inf if force else _STEP_LIMIT
+    if isinstance(max_steps, bool) or not float(max_steps).is_integer() or max_steps < 1:
+        raise InputError(f"max_steps must be an integer >= 1, got {max_steps!r}")
+    return int(max_steps)
+
+
+def _preflight(grid, dynamics, stepper, target, obstacle, settings, horizon, out_times, force):
+    """Spot checks of the game's functions, the step estimate from the CFL bound at tau = 0,
+    and the guard the loop calls (see :mod:`hjreach.guard`)."""
+    check_dynamics(grid, dynamics)
+    for name, arr in (("target", target), ("obstacle", obstacle)):
+        if arr is not None and settings.dtype == "float32" and np.abs(arr).max() > np.finfo(np.float32).max:
+            raise SolveError(f"{name} values reach {np.abs(arr).max():.3g}, beyond the float32 range "
+                             f"({np.finfo(np.float32).max:.3g}): use float64 or a smaller domain")
+    if stepper.fixed_bound:
+        bound = stepper.cfl_bound()
+    else:  # one unfused stage on the target measures the bound
+        v0 = stepper.to_internal(target)
+        bound = stepper.rate(v0, np.empty_like(v0))
+    feasibility(grid, settings.dtype, horizon, settings.cfl, bound, force=force, outputs=len(out_times))
+    return StepGuard(grid, stepper.order, target, obstacle, settings.cfl, names=dynamics.state_names)
 
 
 def _version():
