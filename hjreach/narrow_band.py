@@ -501,6 +501,7 @@ class BandStepper(_Stepper):
             dt = self.settings.cfl / bound if bound > 0 else np.inf
             dt = min(dt, dt_max)
             _band_axpy(V, K, dt, self.segs, self.chunks)
+        self.last_bound = bound  # read by the solver's step guard
         if self.rk_order == 1:
             return K, dt, (V, Y)
         if self.rk_order == 2:
