@@ -356,7 +356,9 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
     p.add_argument("--domain", type=parse_domain,
                    help="LO:HI per axis, e.g. --domain=-6:20,-10:10,0:2pi (use '=' when LO is negative)")
     p.add_argument("--horizon", type=positive("--horizon"), help=horizon_help)
-    p.add_argument("--scheme", choices=list(hjreach.SCHEMES), help="spatial scheme")
+    p.add_argument("--scheme", choices=list(hjreach.SCHEME_REGISTRY),
+                   help="spatial scheme: " + "; ".join(f"{s.name}: {s.description}"
+                                                      for s in hjreach.SCHEME_REGISTRY.values()))
     p.add_argument("--rk", type=int, choices=sorted(hjreach.TIME_INTEGRATORS.values()),
                    help="TVD Runge-Kutta order")
     p.add_argument("--cfl", type=positive("--cfl"), help="CFL number in (0, 1]")
@@ -365,6 +367,7 @@ def _add_numerics(p, horizon_help="time-to-go (s)"):
 
 
 def _add_solve(subparsers):
+    import hjreach
     from games.base import GAMES
     from games.scenario import PRESETS
     from games.scenario_file import EXAMPLE
@@ -387,7 +390,12 @@ def _add_solve(subparsers):
     p.add_argument("--times", type=parse_times, help="extra output times (s), comma separated; keeps all")
     p.add_argument("--hitting-time", action="store_true", help="also store the time to capture per node")
     p.add_argument("--float32", action="store_true", help="store values in float32")
-    p.add_argument("--dissipation", choices=["global", "local", "locallocal"],
+    p.add_argument("--narrow-band", dest="narrow_band", nargs="?", const=10, default=None, metavar="CELLS",
+                   type=count("--narrow-band", 5),
+                   help="update only the nodes within CELLS cells of the zero level set (default 10 when "
+                        "given without a number; at least the scheme's stencil half-width + 2); values away "
+                        "from the front are then clamped (sign only)")
+    p.add_argument("--dissipation", choices=list(hjreach.DISSIPATIONS),
                    help="Lax-Friedrichs dissipation: global (default), local, or local-local (ToolboxLS names)")
     p.add_argument("--convergence-tol", dest="convergence_tol", type=positive("--convergence-tol"), metavar="TOL",
                    help="stop once the largest change of V per second falls below TOL (the tube has converged)")
@@ -574,7 +582,7 @@ def _cmd_solve(args) -> int:
     scenario, model, cfl = scenario_from_args(args)
     out = check_output_path(args.out, ".npz")
     settings = scenario.settings(**({"cfl": cfl} if cfl is not None else {}),
-                                 dtype="float32" if args.float32 else "float64")
+                                 dtype="float32" if args.float32 else "float64", narrow_band=args.narrow_band)
     if not args.force:
         scenario.grid.check_memory(settings.dtype)
     if args.times is not None:

@@ -23,13 +23,13 @@ from .grid import Grid  # noqa: E402
 from .moving import TimeVarying  # noqa: E402
 from .result import Result, ResultFileError, atomic_write, boundary_touch  # noqa: E402
 from .guard import SolveError  # noqa: E402
-from .solver import DISSIPATIONS, MODES, TIME_INTEGRATORS, SolverSettings, solve  # noqa: E402
-from .stencils import SCHEMES, derivatives  # noqa: E402
+from .solver import DISSIPATIONS, MODES, TIME_INTEGRATORS, Dissipation, SolverSettings, solve  # noqa: E402
+from .stencils import SCHEME_REGISTRY, SCHEMES, Scheme, derivatives  # noqa: E402
 
 __all__ = [
     "Grid", "Dynamics", "InputError", "InputTypeError", "InputMemoryError", "SolverSettings", "solve",
     "SolveError", "Result", "ResultFileError", "atomic_write",
-    "boundary_touch", "targets", "moving", "TimeVarying", "derivatives", "SCHEMES", "TIME_INTEGRATORS",
-    "DISSIPATIONS", "MODES",
+    "boundary_touch", "targets", "moving", "TimeVarying", "derivatives", "SCHEMES", "SCHEME_REGISTRY", "Scheme",
+    "TIME_INTEGRATORS", "DISSIPATIONS", "Dissipation", "MODES",
     "__version__",
 ]

@@ -48,13 +48,41 @@ internal axis) is hoisted out of the loop.
 """
 from __future__ import annotations
 
+import enum
 import inspect
 
 from . import stencils
 from .codegen import load_generated_module, source_hash
 from .errors import InputError, InputTypeError
 
-__all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION"]
+__all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION", "Dissipation"]
+
+
+class Dissipation(enum.IntEnum):
+    """Lax-Friedrichs dissipation variants, as named in ToolboxLS.
+
+    ``GLOBAL``: the bound ``alpha_i`` maximised over the costate range of the whole grid (it
+    still varies with the state ``x``); ``LOCAL``: over the node's own one-sided derivatives
+    along axis ``i`` and the global range along the others; ``LOCALLOCAL``: over the node's
+    own derivatives along every axis.  The integer value is what the generated kernels are
+    specialised on.
+    """
+
+    GLOBAL = 0
+    LOCAL = 1
+    LOCALLOCAL = 2
+
+    @property
+    def label(self) -> str:
+        """The user-facing name (``SolverSettings(dissipation=...)``)."""
+        return self.name.lower()
+
+    @classmethod
+    def from_label(cls, label) -> "Dissipation":
+        for d in cls:
+            if d.label == label:
+                return d
+        raise InputError(f"dissipation must be one of {', '.join(d.label for d in cls)}, got {label!r}")
 
 # The wait policy of the OpenMP worker threads (GOMP_SPINCOUNT) is set by the programs
 # (the CLI, the benchmarks) through :func:`hjreach.runtime.configure_threads`, not here: a
@@ -153,6 +181,64 @@ def _derivative_lines(L, weno):
     return out
 
 
+def node_loop_lines(order, dmode, track, left, right, base, offset, count):
+    """The generated loop over the nodes of one line (or line segment): the game's
+    Hamiltonian at the average of the one-sided derivatives, its dissipation bounds, the
+    rate and its RK combination, and (``track``) the largest ``alpha_i``.
+
+    ``left[k]`` / ``right[k]``: expressions for the one-sided derivatives along internal
+    axis ``k`` at node ``i`` of the line; ``base``: the flat index of node 0 of the line;
+    ``offset``: the coordinate offset of node ``i`` along the last axis from ``lo``;
+    ``count``: the number of nodes.  Needs ``x0..`` of the other axes, ``lo``, ``plo``,
+    ``phi``, ``params``, ``clamp``, ``combine``, ``a``, ``b``, ``dt``, ``nB`` and the
+    buffer ``AL`` and maxima ``m0..`` (``track``) in scope.
+    """
+    ndim = len(order)
+    inv = [0] * ndim
+    for m, g in enumerate(order):
+        inv[g] = m
+    r = range(ndim)
+    B = ndim - 1
+
+    def game(seq):  # internal-order names -> game-order tuple text
+        return ", ".join(seq[inv[g]] for g in range(ndim))
+
+    xs = game([f"x{k}" for k in r])
+    body = [f"idx = _U({base} + i)", f"x{B} = lo{B} + {offset}"]
+    for k in r:
+        body += [f"L{k} = {left[k]}", f"R{k} = {right[k]}"]
+    body.append(f"h = _ham(({xs},), ({game([f'0.5 * (L{k} + R{k})' for k in r])},), params)")
+    if dmode == Dissipation.GLOBAL:
+        alpha = [f"al = _pb(({xs},), ({game([f'plo{k}' for k in r])},), ({game([f'phi{k}' for k in r])},), "
+                 f"params)"] + [f"a{k} = al[{order[k]}]" for k in r]
+    elif dmode == Dissipation.LOCALLOCAL:
+        alpha = [f"al = _pb(({xs},), ({game([f'min(L{k}, R{k})' for k in r])},), "
+                 f"({game([f'max(L{k}, R{k})' for k in r])},), params)"] + [f"a{k} = al[{order[k]}]" for k in r]
+    else:
+        alpha = []
+        for k in r:
+            los = game([f"min(L{j}, R{j})" if j == k else f"plo{j}" for j in r])
+            his = game([f"max(L{j}, R{j})" if j == k else f"phi{j}" for j in r])
+            alpha.append(f"a{k} = _pb(({xs},), ({los},), ({his},), params)[{order[k]}]")
+    # the dissipation sum in the game's axis order (as ToolboxLS adds it)
+    diss = " + ".join(f"a{inv[g]} * (R{inv[g]} - L{inv[g]})" for g in range(ndim))
+    tail = [f"rate = h + 0.5 * ({diss})",
+            "if clamp and rate > 0.0:",
+            "    rate = 0.0",
+            "if combine:",
+            "    out[idx] = a * y0[idx] + b * (v[idx] + dt * rate)",
+            "else:",
+            "    out[idx] = rate"]
+    keep = [f"AL[_U({k} * nB + i)] = a{k}" for k in r] if track else []
+    node_loop = [f"for i in range({count}):"] + _indent(body + alpha + tail + keep, 4)
+    if track:
+        # the largest alpha per axis, in a separate (scalar) loop so the node loop vectorises
+        node_loop.append(f"for i in range({count}):")
+        for k in r:
+            node_loop += [f"    if AL[_U({k} * nB + i)] > m{k}:", f"        m{k} = AL[_U({k} * nB + i)]"]
+    return node_loop
+
+
 def _source(ham, pb, order, weno, dmode, track):
     ndim = len(order)
     inv = [0] * ndim
@@ -176,39 +262,7 @@ def _source(ham, pb, order, weno, dmode, track):
         left[k] = f"LO[_U({j} * nB + i)]"
         right[k] = f"RO[_U({j} * nB + i)]"
     xs = game([f"x{k}" for k in r])
-    body = ["idx = _U(rb + i)", f"x{B} = lo{B} + i * dx{B}"]
-    for k in r:
-        body += [f"L{k} = {left[k]}", f"R{k} = {right[k]}"]
-    body.append(f"h = _ham(({xs},), ({game([f'0.5 * (L{k} + R{k})' for k in r])},), params)")
-    if dmode == 0:
-        alpha = [f"al = _pb(({xs},), ({game([f'plo{k}' for k in r])},), ({game([f'phi{k}' for k in r])},), "
-                 f"params)"] + [f"a{k} = al[{order[k]}]" for k in r]
-    elif dmode == 2:
-        alpha = [f"al = _pb(({xs},), ({game([f'min(L{k}, R{k})' for k in r])},), "
-                 f"({game([f'max(L{k}, R{k})' for k in r])},), params)"] + [f"a{k} = al[{order[k]}]" for k in r]
-    else:
-        alpha = []
-        for k in r:
-            los = game([f"min(L{j}, R{j})" if j == k else f"plo{j}" for j in r])
-            his = game([f"max(L{j}, R{j})" if j == k else f"phi{j}" for j in r])
-            alpha.append(f"a{k} = _pb(({xs},), ({los},), ({his},), params)[{order[k]}]")
-    # the dissipation sum in the game's axis order (as ToolboxLS adds it)
-    diss = " + ".join(f"a{inv[g]} * (R{inv[g]} - L{inv[g]})" for g in range(ndim))
-    tail = [f"rate = h + 0.5 * ({diss})",
-            "if clamp and rate > 0.0:",
-            "    rate = 0.0",
-            "if combine:",
-            "    out[idx] = a * y0[idx] + b * (v[idx] + dt * rate)",
-            "else:",
-            "    out[idx] = rate"]
-    keep = [f"AL[_U({k} * nB + i)] = a{k}" for k in r] if track else []
-    node_loop = ["for i in range(nB):"] + _indent(body + alpha + tail + keep, 4)
-    if track:
-        # the largest alpha per axis, in a separate (scalar) loop so the node loop vectorises
-        node_loop.append("for i in range(nB):")
-        for k in r:
-            node_loop += [f"    if AL[_U({k} * nB + i)] > m{k}:", f"        m{k} = AL[_U({k} * nB + i)]"]
-
+    node_loop = node_loop_lines(order, dmode, track, left, right, "rb", f"i * dx{B}", "nB")
     # ------------------------------------------------------------ the stage kernel
     st = ["", "", '@njit(cache=True, parallel=True, error_model="numpy")',
           "def stage(v, y0, out, shape, lo, dx, periodic, scheme, eps, plo, phi, params,",
@@ -291,7 +345,7 @@ def _source(ham, pb, order, weno, dmode, track):
     head = _HEADER.format(version=KERNEL_VERSION, ham_mod=ham.__module__, ham_name=ham.__name__,
                           pb_mod=pb.__module__, pb_name=pb.__name__, ndim=ndim, order=tuple(order),
                           variant=f"{'WENO5' if weno else 'generic'} scheme, dissipation "
-                                  f"{('global', 'local', 'locallocal')[dmode]}, "
+                                  f"{Dissipation(dmode).label}, "
                                   f"{'tracked' if track else 'fixed'} CFL bound")
     return head + "\n".join(st + bd) + "\n"
 
@@ -313,12 +367,13 @@ def _module(ham, pb, order, weno, dmode, track):
     order = tuple(int(k) for k in order)
     if sorted(order) != list(range(len(order))):
         raise InputError(f"order must be a permutation of 0..{len(order) - 1}, got {order}")
-    if dmode not in (0, 1, 2):
-        raise InputError(f"dmode must be 0, 1 or 2, got {dmode!r}")
-    weno, track = bool(weno), bool(track) or dmode != 0
+    if dmode not in tuple(Dissipation):
+        raise InputError(f"dmode must be one of {[int(d) for d in Dissipation]}, got {dmode!r}")
+    dmode = Dissipation(dmode)
+    weno, track = bool(weno), bool(track) or dmode != Dissipation.GLOBAL
     src = _source(ham, pb, order, weno, dmode, track)
     deps = (source_hash(ham.py_func), source_hash(pb.py_func), source_hash(stencils))
-    tag = "".join(str(k) for k in order) + ("w" if weno else "g") + str(dmode) + ("t" if track else "f")
+    tag = "".join(str(k) for k in order) + ("w" if weno else "g") + str(int(dmode)) + ("t" if track else "f")
     return load_generated_module(f"stage{len(order)}d_{tag}", src, deps)
 
 

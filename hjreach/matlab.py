@@ -109,6 +109,9 @@ def export_mat(result: Result, path, *, all_times: bool = True) -> Path:
     """
     if not isinstance(result, Result):
         raise InputTypeError(f"result must be a hjreach.Result, got {type(result).__name__}")
+    from .narrow_band import refuse_values
+
+    refuse_values(result, "export_mat")
     path = Path(check_output_path(path, ".mat", "MATLAB file path"))
     grid = result.grid
     value = grid.check_values(result.value, "result.value").astype(np.float64)

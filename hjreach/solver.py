@@ -24,17 +24,17 @@ from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
 from .guard import STEP_LIMIT, SolveError, StepGuard, check_dynamics, check_problem, feasibility
-from .kernels import bound_kernel, stage_kernel
+from .kernels import Dissipation, bound_kernel, stage_kernel
 from .result import Result
 from .errors import InputError, InputTypeError
 
-__all__ = ["SolverSettings", "solve", "SolveError", "TIME_INTEGRATORS", "DISSIPATIONS", "MODES"]
+__all__ = ["SolverSettings", "solve", "SolveError", "TIME_INTEGRATORS", "DISSIPATIONS", "Dissipation", "MODES"]
 
 #: Registry of TVD Runge-Kutta integrators (Shu-Osher form): name -> order.
 TIME_INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3}
-#: Lax-Friedrichs dissipation variants: global (GLF), local in the derivative's own axis
-#: (LLF), local in every axis (LLLF), as named in ToolboxLS.
-DISSIPATIONS = {"global": 0, "local": 1, "locallocal": 2}
+#: Lax-Friedrichs dissipation variants (:class:`hjreach.kernels.Dissipation`): global (GLF),
+#: local in the derivative's own axis (LLF), local in every axis (LLLF), as named in ToolboxLS.
+DISSIPATIONS = {d.label: d for d in Dissipation}
 MODES = ("brt", "brs")
 DTYPES = ("float64", "float32")
 _STEP_LIMIT = STEP_LIMIT
@@ -43,6 +43,15 @@ _STEP_LIMIT = STEP_LIMIT
 def _choice(name, value, allowed):
     if not isinstance(value, str) or value not in allowed:
         raise InputError(f"{name} must be one of {', '.join(map(str, allowed))}, got {value!r}")
+
+
+def _check_band(width, scheme):
+    if width is None:
+        return
+    low = stencils.get_scheme(scheme).half_width + 2
+    if isinstance(width, bool) or not isinstance(width, (int, np.integer)) or width < low:
+        raise InputError(f"narrow_band must be None or a whole number of cells >= {low} for scheme "
+                         f"{scheme!r} (stencil half-width + 2), got {width!r}")
 
 
 @dataclass(frozen=True)
@@ -63,6 +72,11 @@ class SolverSettings:
         Storage type of the value arrays (arithmetic is float64 either way).
     weno_epsilon : {"local", "global"}
         WENO5 smoothness epsilon (see :mod:`hjreach.stencils`).
+    narrow_band : int, optional
+        Update only the nodes within this many cells of the zero level set
+        (:mod:`hjreach.narrow_band`); at least the scheme's stencil half-width + 2 (5 for
+        WENO5).  ``None`` (default): every node, every stage.  The value away from the front
+        is then clamped (sign only; see the result's ``metadata["narrow_band"]``).
     """
 
     scheme: str = "weno5"
@@ -71,9 +85,10 @@ class SolverSettings:
     dissipation: str = "global"
     dtype: str = "float64"
     weno_epsilon: str = "local"
+    narrow_band: int | None = None
 
     def __post_init__(self):
-        _choice("scheme", self.scheme, tuple(stencils.SCHEMES))
+        _choice("scheme", self.scheme, tuple(stencils.SCHEME_REGISTRY))
         _choice("time_integrator", self.time_integrator, tuple(TIME_INTEGRATORS))
         _choice("dissipation", self.dissipation, tuple(DISSIPATIONS))
         _choice("dtype", self.dtype, DTYPES)
@@ -87,6 +102,7 @@ class SolverSettings:
         if not (0.0 < cfl <= 1.0):
             raise InputError(f"cfl must be in (0, 1], got {self.cfl!r}")
         object.__setattr__(self, "cfl", cfl)
+        _check_band(self.narrow_band, self.scheme)
 
     @classmethod
     def accuracy(cls, name: str, **kwargs) -> SolverSettings:
@@ -135,6 +151,22 @@ def _post_step(new, old, obstacle, use_obstacle, hit, use_hit, t0, dt):
                 m = d
         change[blk] = m
     return change.max()
+
+
+@njit(cache=True, parallel=True)
+def _apply_obstacle(v, obstacle):
+    """v <- max(v, -obstacle) in place (no temporary of the grid's size)."""
+    for i in prange(v.size):
+        o = -obstacle[i]
+        if o > v[i]:
+            v[i] = o
+
+
+@njit(cache=True, parallel=True)
+def _init_hit(v, hit):
+    """First-hitting time at tau = 0: 0 inside the target, infinity elsewhere."""
+    for i in prange(v.size):
+        hit[i] = 0.0 if v[i] <= 0.0 else np.inf
 
 
 # ---------------------------------------------------------------------------- validation
@@ -191,7 +223,7 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
         raise InputError(f"horizon must be a number > 0, got {horizon!r}") from None
     if not (math.isfinite(horizon) and horizon > 0):
         raise InputError(f"horizon must be a finite number > 0, got {horizon}")
-    hw = stencils.HALF_WIDTH[settings.scheme]
+    hw = stencils.get_scheme(settings.scheme).half_width
     for k, n in enumerate(grid.shape):
         if n < 2 * hw + 1:
             raise InputError(f"grid axis {k} has {n} points but scheme {settings.scheme!r} needs at least "
@@ -257,14 +289,19 @@ class _Stepper:
         self.inverse = tuple(int(k) for k in np.argsort(self.order))
         self.params = dynamics.params
         self.bounds_depend_on_p = bool(dynamics.bounds_depend_on_p)
-        self.code, self.hw, _ = stencils.SCHEMES[settings.scheme]
-        self.dmode = DISSIPATIONS[settings.dissipation]
+        self.scheme = stencils.get_scheme(settings.scheme)
+        self.code, self.hw = self.scheme.code, self.scheme.half_width
+        self.dmode = Dissipation.from_label(settings.dissipation)
         self.clamp = mode == "brt"
         self.rk_order = TIME_INTEGRATORS[settings.time_integrator]
         # the CFL bound is known up front when the dissipation does not depend on V
-        self.fixed_bound = self.dmode == 0 and not self.bounds_depend_on_p
+        self.fixed_bound = self.dmode == Dissipation.GLOBAL and not self.bounds_depend_on_p
+        # the derivative ranges over the grid enter the bounds (local LF, or bounds that
+        # depend on the costate under global LF)
+        self.needs_ranges = self.dmode == Dissipation.LOCAL or (self.dmode == Dissipation.GLOBAL
+                                                                and self.bounds_depend_on_p)
         ham, pb = dynamics.kernel_functions()
-        self.kernel = stage_kernel(ham, pb, grid.ndim, self.order, weno=self.code == 3, dmode=self.dmode,
+        self.kernel = stage_kernel(ham, pb, grid.ndim, self.order, weno=self.scheme.weno_kernel, dmode=self.dmode,
                                    track=not self.fixed_bound)
         self.bound_kernel = bound_kernel(ham, pb, grid.ndim, self.order) if self.fixed_bound else None
         self._set_grid(grid)
@@ -296,7 +333,7 @@ class _Stepper:
 
     # ------------------------------------------------------------------ stages
     def _eps(self, flat):
-        if self.code == 3 and self.settings.weno_epsilon == "global":
+        if self.scheme.weno_kernel and self.settings.weno_epsilon == "global":
             spacing = tuple(float(d) for d in self.dx)
             return stencils.weno_global_eps(flat.reshape(self.internal_shape), spacing, tuple(self.periodic))
         return np.full(self.grid.ndim, -1.0)
@@ -313,7 +350,7 @@ class _Stepper:
         """One stage: rate (or RK combination) of ``v`` into ``out``; returns the CFL bound
         ``sum_i max alpha_i / dx_i``."""
         eps = self._eps(v)
-        if self.dmode == 1 or (self.dmode == 0 and self.bounds_depend_on_p):
+        if self.needs_ranges:
             plo, phi = stencils.derivative_ranges(v, self.shape, self.periodic, self.dx, self.code, self.hw, eps)
         else:
             plo = phi = self.no_range
@@ -348,6 +385,26 @@ class _Stepper:
         self.rate(Y, K, True, V, dt, 1.0 / 3.0, 2.0 / 3.0)
         return K, dt, (V, Y)
 
+    # ------------------------------------------------------------------ hooks of the loop
+    # (the narrow-band stepper of hjreach.narrow_band overrides these)
+    def start(self, V, bufs):
+        """Called once before the first step."""
+
+    def after_step(self, V, bufs):
+        """Called after every step with the new values and the spare buffers."""
+
+    def post_step(self, new, old, obst, use_obstacle, hit, use_hit, t0, dt):
+        """Obstacle, first-hitting time and largest change of one step."""
+        return _post_step(new, old, obst, use_obstacle, hit, use_hit, t0, dt)
+
+    def output(self, V, dtype=None):
+        """The grid-shaped value array handed to the caller."""
+        return self.to_game(V, dtype)
+
+    def metadata(self, V):
+        """Entries for the result's metadata."""
+        return {}
+
     def warm_up(self):
         """Compile (or load from cache) every kernel on a tiny grid of the same kind."""
         n = 2 * self.hw + 2
@@ -361,11 +418,21 @@ class _Stepper:
             if self.fixed_bound:
                 self.rate(v, bufs[0])  # the unfused first stage, used by tests and diagnostics
             new, dt, _ = self.step(v, bufs, 1e-3)
-            hit = np.full(v.size, np.inf)
+            hit = np.full(v.size, np.inf, dtype=self.dtype)
+            _init_hit(v, hit)
+            _apply_obstacle(new, v)
             _post_step(new, v, v, True, hit, True, 0.0, 1e-3)
             _post_step(new, v, v, False, hit, False, 0.0, 1e-3)
         finally:
             self.__dict__.update(saved)
+
+
+def _make_stepper(grid, dynamics, settings, mode):
+    if settings.narrow_band is None:
+        return _Stepper(grid, dynamics, settings, mode, order=internal_order(grid))
+    from .narrow_band import BandStepper
+
+    return BandStepper(grid, dynamics, settings, mode, order=internal_order(grid), width=settings.narrow_band)
 
 
 def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacle=None, times=None,
@@ -428,10 +495,13 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         grid, dynamics, target, horizon, settings, mode, obstacle, keep, convergence_tol)
     force = _force(force)
     out_times = _output_times(times, horizon)
+    if settings.narrow_band is not None and (moving_target is not None or moving_obstacle is not None):
+        raise InputError("narrow_band cannot follow a moving target or obstacle (they can create parts of the "
+                         "set away from the band); solve without narrow_band")
     max_steps = _preflight_memory(grid, settings, out_times, keep, hitting_time, max_steps, force)
 
     t_compile = time.perf_counter()
-    stepper = _Stepper(grid, dynamics, settings, mode, order=internal_order(grid))
+    stepper = _make_stepper(grid, dynamics, settings, mode)
     stepper.warm_up()
     compile_time = time.perf_counter() - t_compile
     guard = _preflight(grid, dynamics, stepper, target, obstacle, settings, horizon, out_times, force)
@@ -440,13 +510,14 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     bufs = (np.empty_like(V), np.empty_like(V))
     obst = stepper.to_internal(obstacle) if obstacle is not None else V[:1]
     if obstacle is not None:
-        np.maximum(V, -obst, out=V)
+        _apply_obstacle(V, obst)
     hit = None
-    if hitting_time:
-        hit = np.full(V.size, np.inf)
-        hit[V <= 0] = 0.0
+    if hitting_time:  # stored like the values (float32 storage: float32 times)
+        hit = np.empty(V.size, dtype=stepper.dtype)
+        _init_hit(V, hit)
     hit_arg = hit if hit is not None else np.empty(1)
-    kept = [stepper.to_game(V)] if keep == "all" else []
+    stepper.start(V, bufs)
+    kept = [stepper.output(V)] if keep == "all" else []
     kept_times = [0.0] if keep == "all" else []
 
     post_step = obstacle is not None or hitting_time or convergence_tol is not None
@@ -469,9 +540,10 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
                 _moving.impose(stepper, new, moving_target, moving_obstacle, obst,
                                t_out if dt == remaining else tau + dt)
             if post_step:  # obstacle, hitting time, largest change: one pass, only when asked for
-                change = _post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
+                change = stepper.post_step(new, V, obst, obstacle is not None, hit_arg, hitting_time, tau, dt)
             bufs = spare
             V = new
+            stepper.after_step(V, bufs)
             tau = t_out if dt == remaining else tau + dt
             steps += 1
             guard.values(V, steps, tau, dt)
@@ -484,7 +556,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         if steps:
             guard.values(V, steps, tau, dt, force=True)
         if keep == "all":
-            kept.append(stepper.to_game(V))
+            kept.append(stepper.output(V))
             kept_times.append(tau)
         if converged:
             break
@@ -517,10 +589,11 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
         # unit): how fast the boundary still moves; ~0 for a tube that has stopped growing
         "boundary_rate": boundary_rate,
         "version": _version(),
+        **stepper.metadata(V),
     }
     if metadata:
         meta.update(metadata)
-    value = stepper.to_game(V)
+    value = stepper.output(V)
     return Result(
         grid=grid, value=value,
         times=np.array(kept_times if keep == "all" else [tau]),
