@@ -78,7 +78,7 @@ class Dissipation(enum.IntEnum):
         return self.name.lower()
 
     @classmethod
-    def from_label(cls, label) -> "Dissipation":
+    def from_label(cls, label) -> Dissipation:
         for d in cls:
             if d.label == label:
                 return d

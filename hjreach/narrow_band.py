@@ -54,7 +54,8 @@ from .errors import InputError
 from .kernels import KERNEL_VERSION, Dissipation, _check_kernel_function, _indent, node_loop_lines
 from .solver import _Stepper
 
-__all__ = ["DEFAULT_WIDTH", "BandStepper", "band_kernel", "is_narrow_band", "min_width", "refuse_values", "require_sign_only"]
+__all__ = ["DEFAULT_WIDTH", "BandStepper", "band_kernel", "is_narrow_band", "min_width", "refuse_values",
+           "require_sign_only"]
 
 #: Band half-width in cells used when ``--narrow-band`` is given without a value.
 DEFAULT_WIDTH = 10
