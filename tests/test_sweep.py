@@ -319,3 +319,31 @@ def test_hash_ignores_the_label_but_not_the_scheme():
     assert spec(description="another label", name="x").expand()[0].hash == h
     assert spec(solver={"horizon": 4.0, "scheme": "weno5"}).expand()[0].hash == h  # the default, spelt out
     assert spec(solver={"horizon": 4.0, "scheme": "eno2"}).expand()[0].hash != h
+
+
+def test_local_cluster_under_a_main_script_that_imports_hjreach_first(tmp_path):
+    """A user's script that imports hjreach at its top: spawned workers re-import it and so load
+    numba before Dask's per-worker environment is applied; the thread count must still agree."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    script = tmp_path / "user_sweep.py"
+    script.write_text(
+        "import sys\n"
+        f"sys.path.insert(0, {str(root)!r})\n"
+        "import hjreach  # noqa: F401  (numba loaded at the top, as in a user's script)\n"
+        "from games.sweep.engine import run_sweep\n"
+        "from games.sweep.spec import spec_from_dict\n"
+        "if __name__ == '__main__':\n"
+        "    spec = spec_from_dict({'name': 't', 'base': {'game': 'homicidal-chauffeur',\n"
+        "        'parameters': {'v1': 1.0, 'v2': 0.5, 'R': 1.0, 'l': 0.25},\n"
+        "        'grid': {'lo': [-2.0, -2.0], 'hi': [2.0, 2.0], 'shape': 31}, 'solver': {'horizon': 0.5}},\n"
+        "        'axes': {'g': {'linspace': [0.3, 0.6, 2]}}})\n"
+        f"    out = run_sweep(spec, {str(tmp_path / 'out')!r}, workers=2, progress=False, plots=False)\n"
+        "    print([r['status'] for r in out.rows], [r.get('error', '') for r in out.rows])\n")
+    env = dict(os.environ, HJREACH_CACHE_DIR=str(tmp_path / "cache"))  # cold: the workers compile
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600,
+                          cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "['ok', 'ok']" in proc.stdout, proc.stdout + proc.stderr[-2000:]
