@@ -202,17 +202,7 @@ def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, clie
             kw = dict(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                       silence_logs=logging.ERROR, env={"NUMBA_NUM_THREADS": str(threads), "OMP_NUM_THREADS": "1"})
             kw.update(cluster_kwargs or {})
-            # The thread count must be in the worker's environment from its first line: a spawned
-            # worker re-imports the user's main module, and a main module that imports hjreach at
-            # the top loads numba before Dask's per-worker ``env`` is applied (numba then refuses
-            # the changed NUMBA_NUM_THREADS at the next compile).  Dask's pre-spawn environment
-            # is set in the nanny before the worker process starts.
-            import dask
-
-            pre = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {})
-            pre.update(kw.get("env") or {})
-            with dask.config.set({"distributed.nanny.pre-spawn-environ": pre}):
-                own_cluster = distributed.LocalCluster(**kw)
+            own_cluster = distributed.LocalCluster(**kw)
             client = distributed.Client(own_cluster)
             engine = f"a LocalCluster of {n} worker process{'es' if n != 1 else ''} x {threads} numba thread(s)"
         own_client = True

@@ -58,6 +58,11 @@ def set_threads(threads: int) -> int:
     """Use ``threads`` numba threads (at most what the process started with); returns it."""
     import numba
 
+    # A spawned worker re-imports the user's main module; one that imports hjreach at its top
+    # loads numba (thread pool size from the environment then) before Dask applies the worker's
+    # ``env``, and numba refuses a changed NUMBA_NUM_THREADS at the next compile.  Keep the
+    # variable at the pool size numba already has; ``set_num_threads`` limits the threads used.
+    os.environ["NUMBA_NUM_THREADS"] = str(numba.config.NUMBA_NUM_THREADS)
     n = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
     numba.set_num_threads(n)
     return n
