@@ -103,7 +103,8 @@ def _angle(value, where):
     return number(where, value)
 
 
-def _table(data, key, allowed, where):
+def read_table(data, key, allowed, where):
+    """``data[key]`` as a table whose keys are all in ``allowed`` (an InputError naming the rest)."""
     value = data.get(key, {})
     if not isinstance(value, dict):
         raise InputError(f"{where}: [{key}] must be a table, got {value!r}")
@@ -150,10 +151,10 @@ def load_scenario_file(path) -> ScenarioFile:
         raise InputError(f"{where}: {exc}") from None
     if "game" in data and data["game"] not in GAMES:
         raise InputError(f"{where}: game must be one of {', '.join(GAMES)}, got {data['game']!r}")
-    params = _table(data, "parameters", set(GAMES[scenario.game].parameter_names), where)
-    grid = _table(data, "grid", _GRID_KEYS, where)
-    solver = _table(data, "solver", _SOLVER_KEYS, where)
-    pursuer = _table(data, "pursuer", _PURSUER_KEYS, where)
+    params = read_table(data, "parameters", set(GAMES[scenario.game].parameter_names), where)
+    grid = read_table(data, "grid", _GRID_KEYS, where)
+    solver = read_table(data, "solver", _SOLVER_KEYS, where)
+    pursuer = read_table(data, "pursuer", _PURSUER_KEYS, where)
     overrides = dict(params)
     for key in ("lo", "hi"):
         if key in grid:

@@ -324,7 +324,7 @@ def area_results(inputs, tmp_path_factory):
 
 
 def _ids(area):
-    return [c[0] for c in AREAS[area](Path("/nonexistent"))]
+    return [c[0] for c in AREAS[area](Path("unused-case-folder"))]
 
 
 # The scenario-file cases wait for the `contract` refactor of games/ (strict TOML types there).

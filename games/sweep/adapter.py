@@ -34,6 +34,7 @@ from pathlib import Path
 
 from ..base import GAMES
 from ..scenario import Scenario, get_preset
+from ..scenario_file import read_table
 
 __all__ = ["resolve_base", "axis_names", "build_case", "game_of", "SCENARIO_AXES", "PURSUER_AXES",
            "DERIVED_AXES"]
@@ -114,17 +115,6 @@ def _angle(value, where):
     return _number(value, where)
 
 
-def _table(data, key, allowed, where):
-    value = data.get(key, {})
-    if not isinstance(value, dict):
-        raise InputError(f"{where}: [{key}] must be a table, got {value!r}")
-    unknown = sorted(set(value) - allowed)
-    if unknown:
-        raise InputError(f"{where}: unknown key(s) {', '.join(unknown)} in [{key}]; "
-                         f"allowed: {', '.join(sorted(allowed))}")
-    return value
-
-
 def resolve_base(data: dict, where: str = "[base]", folder: Path = None) -> dict:
     """Read a sweep's ``[base]`` table into a base dict (see the module notes).
 
@@ -165,10 +155,10 @@ def resolve_base(data: dict, where: str = "[base]", folder: Path = None) -> dict
         scenario = get_preset(name)
     except ValueError as exc:
         raise InputError(f"{where}: {exc}") from None
-    params = _table(data, "parameters", set(parameter_names(scenario.game)), where)
-    grid = _table(data, "grid", _GRID_KEYS, where)
-    solver = _table(data, "solver", _SOLVER_KEYS, where)
-    pursuer = _table(data, "pursuer", set(PURSUER_AXES), where)
+    params = read_table(data, "parameters", set(parameter_names(scenario.game)), where)
+    grid = read_table(data, "grid", _GRID_KEYS, where)
+    solver = read_table(data, "solver", _SOLVER_KEYS, where)
+    pursuer = read_table(data, "pursuer", set(PURSUER_AXES), where)
     overrides = dict(params)
     for key in ("lo", "hi"):
         if key in grid:
