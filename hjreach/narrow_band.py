@@ -52,7 +52,7 @@ from . import stencils
 from .codegen import load_generated_module, source_hash
 from .errors import InputError
 from .kernels import KERNEL_VERSION, Dissipation, _check_kernel_function, _indent, node_loop_lines
-from .solver import _Stepper
+from .solver import _Stepper, post_node
 
 __all__ = ["DEFAULT_WIDTH", "BandStepper", "band_kernel", "is_narrow_band", "min_width", "refuse_values",
            "require_sign_only"]
@@ -345,21 +345,7 @@ def _band_post_step(new, old, obstacle, use_obstacle, hit, use_hit, t0, dt, segs
         for sg in range(chunks[c], chunks[c + 1]):
             rb = segs[sg, 0]
             for j in range(segs[sg, 3]):
-                i = rb + j
-                v = new[i]
-                if use_obstacle:
-                    o = -obstacle[i]
-                    if o > v:
-                        v = o
-                        new[i] = v
-                if use_hit and v <= 0.0 and hit[i] == np.inf:
-                    u = old[i]
-                    if u > 0.0:
-                        hit[i] = t0 + dt * (u / (u - v))
-                    else:
-                        hit[i] = t0
-                d = abs(v - old[i])
-                m = max(m, d)
+                m = max(m, post_node(new, old, rb + j, obstacle, use_obstacle, hit, use_hit, t0, dt))
         change[c] = m
     return change.max()
 

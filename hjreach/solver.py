@@ -124,6 +124,26 @@ def _axpy(y, x, dt):
         x[i] = y[i] + dt * x[i]
 
 
+@njit(cache=True, inline="always")
+def post_node(new, old, i, obstacle, use_obstacle, hit, use_hit, t0, dt):
+    """Node ``i`` after a step: obstacle (``new = max(new, -obstacle)``), first-hitting time
+    (linear in time within the step) and the returned change ``|new - old|``.  Shared by the
+    dense pass below and the narrow band's."""
+    v = new[i]
+    if use_obstacle:
+        o = -obstacle[i]
+        if o > v:
+            v = o
+            new[i] = v
+    if use_hit and v <= 0.0 and hit[i] == np.inf:
+        u = old[i]
+        if u > 0.0:
+            hit[i] = t0 + dt * (u / (u - v))
+        else:
+            hit[i] = t0
+    return abs(v - old[i])
+
+
 @njit(cache=True, parallel=True)
 def _post_step(new, old, obstacle, use_obstacle, hit, use_hit, t0, dt):
     """Obstacle, first-hitting time and the largest change of one step, in one pass."""
@@ -134,21 +154,7 @@ def _post_step(new, old, obstacle, use_obstacle, hit, use_hit, t0, dt):
     for blk in prange(nblocks):
         m = 0.0
         for i in range(blk * per, min(n, (blk + 1) * per)):
-            v = new[i]
-            if use_obstacle:
-                o = -obstacle[i]
-                if o > v:
-                    v = o
-                    new[i] = v
-            if use_hit and v <= 0.0 and hit[i] == np.inf:
-                u = old[i]
-                if u > 0.0:
-                    hit[i] = t0 + dt * (u / (u - v))
-                else:
-                    hit[i] = t0
-            d = abs(v - old[i])
-            if d > m:
-                m = d
+            m = max(m, post_node(new, old, i, obstacle, use_obstacle, hit, use_hit, t0, dt))
         change[blk] = m
     return change.max()
 
