@@ -24,7 +24,6 @@ zero-order hold; ``dt`` need not be a multiple of it (the remainder is carried t
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -32,7 +31,7 @@ from .equivalent import min_turn_radius_formula
 from .esc import MODE_ESC, MODE_TRACK, ESCGains, TurnController, run_closed_loop
 from .model import SlippingRobot, as_pose
 from .shared import ESC_STATE_INTE as _INTE
-from .shared import real
+from .shared import control_periods, real
 from .params import DEFAULT, RobotParams
 from .traction import check_friction
 
@@ -128,16 +127,7 @@ class SlippingPursuer:
 
     def step(self, dt, turn_command) -> None:
         """Advance ``dt`` seconds holding ``turn_command`` (clipped to [-1, 1])."""
-        if not (isinstance(dt, (int, float, np.integer, np.floating)) and math.isfinite(dt)
-                and dt > 0):
-            raise ValueError(f"dt must be > 0 and finite, got {dt!r}")
-        cmd = float(turn_command)
-        if not math.isfinite(cmd):
-            raise ValueError(f"turn_command must be finite, got {turn_command!r}")
-        cmd = min(max(cmd, -1.0), 1.0)
-        total = self._carry + float(dt)
-        n = int(math.floor(total / self.control_period + 1e-9))
-        self._carry = total - n * self.control_period
+        cmd, n = control_periods(self, dt, turn_command)
         if n <= 0:
             return
         c = self._ctrl

@@ -96,7 +96,7 @@ from .shared import ESC_GAIN_KW as _GKW
 from .shared import ESC_STATE_T1P as _T1P
 from .shared import ESC_STATE_T2P as _T2P
 from .shared import ROBOT_TLIM as _MODEL_TLIM
-from .shared import real
+from .shared import control_periods, real
 from .params import DEFAULT, RobotParams
 from .traction import check_friction
 
@@ -221,15 +221,7 @@ class LaggedYawRatePursuer:
 
     def step(self, dt, turn_command) -> None:
         """Advance ``dt`` seconds commanding ``w_c = clip(turn_command, -1, 1) * w_max``."""
-        if not (isinstance(dt, (int, float, np.integer, np.floating)) and math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be > 0 and finite, got {dt!r}")
-        cmd = float(turn_command)
-        if not math.isfinite(cmd):
-            raise ValueError(f"turn_command must be finite, got {turn_command!r}")
-        cmd = min(max(cmd, -1.0), 1.0)
-        total = self._carry + float(dt)
-        n = int(math.floor(total / self.control_period + 1e-9))
-        self._carry = total - n * self.control_period
+        cmd, n = control_periods(self, dt, turn_command)
         if n <= 0:
             return
         _run_lagged(self._cs, self._g, self.robot._p, self.state, self._filt, cmd * self.max_turn_rate,

@@ -19,9 +19,11 @@ quantity) is written here once and imported by the modules that pack or read it:
 """
 from __future__ import annotations
 
+import math
+
 from hjreach.errors import number
 
-__all__ = ["real"]
+__all__ = ["real", "control_periods"]
 
 # --------------------------------------------------------------------------- robot vector
 ROBOT_M, ROBOT_I, ROBOT_IW, ROBOT_R, ROBOT_B, ROBOT_D = 0, 1, 2, 3, 4, 5
@@ -54,3 +56,22 @@ def real(name, value, *, positive=False, nonnegative=False) -> float:
     """``value`` as a finite float (never a bool or a string), optionally ``> 0`` / ``>= 0``;
     else :class:`hjreach.InputError` (a ``TypeError`` for a non-number) naming ``name``."""
     return number(name, value, positive=positive, nonnegative=nonnegative)
+
+
+def control_periods(player, dt, turn_command):
+    """The shared start of a slipping player's ``step(dt, turn_command)``.
+
+    Checks ``dt`` (> 0, finite) and the command (finite; clipped to [-1, 1]), adds ``dt`` to
+    the time ``player._carry`` left over from earlier steps, and returns ``(command, n)``: the
+    clipped command and the number of whole ``player.control_period`` periods to run now.
+    """
+    if not (isinstance(dt, (int, float)) or hasattr(dt, "__float__")) or isinstance(dt, bool) \
+            or not math.isfinite(float(dt)) or float(dt) <= 0:
+        raise ValueError(f"dt must be > 0 and finite, got {dt!r}")
+    cmd = float(turn_command)
+    if not math.isfinite(cmd):
+        raise ValueError(f"turn_command must be finite, got {turn_command!r}")
+    total = player._carry + float(dt)
+    n = int(math.floor(total / player.control_period + 1e-9))
+    player._carry = total - n * player.control_period
+    return min(max(cmd, -1.0), 1.0), n
