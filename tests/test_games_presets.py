@@ -27,9 +27,11 @@ def test_every_preset_builds(name):
     assert target.shape == grid.shape == s.shape
     assert horizon == s.horizon > 0
     assert dyn.ndim == grid.ndim
-    # the target is the capture disc / cylinder: negative exactly within l of the origin
-    r = np.hypot(*grid.coordinates()[:2])
-    assert np.array_equal(target <= 0, r <= dyn.capture_radius)
+    # the target is the capture set: negative exactly where the game's capture distance is
+    # (within l of the origin for one pursuer; of either pursuer for two), checked at sampled nodes
+    idx = np.random.default_rng(0).integers(0, grid.size, 4000)
+    states = np.stack([ax[i] for ax, i in zip(grid.axes, np.unravel_index(idx, grid.shape))], axis=-1)
+    assert np.array_equal(target.ravel()[idx] <= 0, dyn.capture_distance(states) <= 0)
     assert s.description
 
 
