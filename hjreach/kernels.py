@@ -19,21 +19,33 @@ Work layout
 The kernel sees the value array in an *internal axis order* (a permutation of the game's
 axes chosen by the solver; the game's functions still receive ``x`` and ``p`` in the
 game's order).  Call the last internal axis ``B`` (contiguous in memory), the one before it
-``A`` and the one before that (3-D and up) the sweep axis ``K``; any axes before ``K`` are
-the *pairwise* axes.  A parallel work unit is a block of planes along ``K`` times a block
-of lines along ``A`` (for one index of the pairwise axes), processed plane by plane and line
-by line:
+``A`` and the one before that (3-D and up) the sweep axis ``K``.  Of the axes before ``K``,
+the last ``rings`` (a choice of the solver, WENO5 only) are *ring sweep axes* ``J`` and the
+others *pairwise* axes.  A parallel work unit is one index of the pairwise axes times a
+block of planes along ``K`` times a block of lines along ``A``; within it the ``J`` axes run
+over their whole length, outermost first, then the planes, then the lines:
 
 * along ``B`` the line is copied with its ghost values into a small buffer and each WENO5
   interface is computed once and used by the nodes on both sides of it
   (:func:`hjreach.stencils.weno_interface`);
-* along ``A`` the same interface sharing runs across consecutive lines, with a ring of five
-  first-difference lines;
-* along ``K`` it runs across consecutive planes, with a ring of five first-difference
+* along ``A`` the same interface sharing runs across consecutive lines, with a ring of
+  :data:`RING` first-difference lines;
+* along ``K`` it runs across consecutive planes, with a ring of :data:`RING` first-difference
   planes (restricted to the unit's lines);
+* along each ``J`` axis it runs across consecutive hyperplanes, with a ring of :data:`RING`
+  first-difference volumes, each the unit's whole part of the axes inside ``J`` (its
+  memory, ``8 x volume`` float64 per unit, is what bounds how many axes the solver
+  promotes);
 * along each pairwise axis both sides are formed node by node (:func:`weno_pair`) from
   seven lines read in place (or rebuilt with ghost values next to a non-periodic edge);
 * last, one loop over the line calls the game's functions and writes the result.
+
+Ring slots (one convention for every ring): the first difference ``D_j`` between indices
+``j`` and ``j + 1`` of an axis lives in difference slot ``j mod RING``; the interface between
+``i`` and ``i + 1`` reads ``D_{i-2} .. D_{i+2}`` and gives the right derivative of ``i`` (one
+buffer, used at once) and the left derivative of ``i + 1``, kept in left slot
+``(i + 1) mod SIDES`` until the sweep reaches ``i + 1``.  The generator writes these slot
+expressions through :func:`_dslot` and :func:`_lslot` only.
 
 Schemes other than WENO5 use the same layout with node-by-node stencils on every axis but
 ``B``.
@@ -55,7 +67,8 @@ from . import stencils
 from .codegen import load_generated_module, source_hash
 from .errors import InputError, InputTypeError
 
-__all__ = ["stage_kernel", "bound_kernel", "KERNEL_VERSION", "Dissipation"]
+__all__ = ["stage_kernel", "bound_kernel", "call_stage", "call_bound", "KERNEL_VERSION", "Dissipation",
+           "STAGE_ARGS", "BOUND_ARGS", "RING", "SIDES"]
 
 
 class Dissipation(enum.IntEnum):
@@ -88,7 +101,69 @@ class Dissipation(enum.IntEnum):
 # (the CLI, the benchmarks) through :func:`hjreach.runtime.configure_threads`, not here: a
 # library import changes no environment variable.
 
-KERNEL_VERSION = "3"
+KERNEL_VERSION = "4"
+
+#: Difference slots of every ring (WENO5 reads five first differences per interface).
+RING = 5
+#: Left-derivative slots of every ring (the current index and the next).
+SIDES = 2
+
+#: The generated stage kernel's positional arguments, in order: the generated ``def`` line
+#: is written from this tuple and :func:`call_stage` passes arguments by these names.
+#: ``v``: values (flat, internal order); ``y0``, ``out``: RK base and output; ``shape``,
+#: ``lo``, ``dx``, ``periodic``: the grid in internal order; ``scheme``: the scheme code;
+#: ``eps``: per-axis WENO5 epsilon (< 0: local); ``plo``, ``phi``: costate ranges for the
+#: dissipation bounds; ``params``: the game's parameter row; ``clamp``: tube (rate <= 0);
+#: ``combine``, ``dt``, ``a``, ``b``: write ``a y0 + b (v + dt rate)`` instead of the rate;
+#: ``kblk``, ``nblk``: work-unit blocks along K and A; ``alpha_max``: per-unit maxima out.
+STAGE_ARGS = ("v", "y0", "out", "shape", "lo", "dx", "periodic", "scheme", "eps", "plo", "phi", "params",
+              "clamp", "combine", "dt", "a", "b", "kblk", "nblk", "alpha_max")
+#: The generated bound kernel's positional arguments (``alpha_max`` has one row per index
+#: of the axes before K).
+BOUND_ARGS = ("shape", "lo", "dx", "plo", "phi", "params", "alpha_max")
+
+
+def call_stage(kernel, **args):
+    """Call a generated stage kernel with its arguments by name (:data:`STAGE_ARGS`)."""
+    missing = [n for n in STAGE_ARGS if n not in args]
+    extra = sorted(set(args) - set(STAGE_ARGS))
+    if missing or extra:
+        raise TypeError(f"stage kernel arguments: missing {missing}, unknown {extra}")
+    return kernel(*(args[n] for n in STAGE_ARGS))
+
+
+def call_bound(kernel, **args):
+    """Call a generated bound kernel with its arguments by name (:data:`BOUND_ARGS`)."""
+    missing = [n for n in BOUND_ARGS if n not in args]
+    extra = sorted(set(args) - set(BOUND_ARGS))
+    if missing or extra:
+        raise TypeError(f"bound kernel arguments: missing {missing}, unknown {extra}")
+    return kernel(*(args[n] for n in BOUND_ARGS))
+
+
+def _def_line(name, names, width=4):
+    """``def name(a, b, ...):`` wrapped at about 110 characters."""
+    head = f"def {name}("
+    lines, cur = [], head
+    for k, n in enumerate(names):
+        piece = n + (", " if k < len(names) - 1 else "):")
+        if len(cur) + len(piece) > 110:
+            lines.append(cur.rstrip())
+            cur = " " * len(head) + piece
+        else:
+            cur += piece
+    lines.append(cur)
+    return lines
+
+
+def _dslot(index):
+    """Offset factor of the difference slot holding ``D_index`` (``index`` >= -3 * RING)."""
+    return f"(({index} + {3 * RING}) % {RING})"
+
+
+def _lslot(index):
+    """Offset factor of the left-derivative slot of ``index`` (>= 0)."""
+    return f"(({index}) & {SIDES - 1})"
 
 _HEADER = '''"""Generated by hjreach (kernel version {version}): fused stage kernel for
 {ham_mod}.{ham_name} in {ndim} dimension(s), internal axis order {order},
@@ -110,14 +185,19 @@ def _indent(lines, n):
 class _Layout:
     """Names of the axes' roles in the generated code (internal axis numbers)."""
 
-    def __init__(self, ndim, weno):
+    def __init__(self, ndim, weno, rings=0):
         self.ndim = ndim
         self.B = ndim - 1
         self.A = ndim - 2 if ndim >= 2 else None
         # the sweep axis shares WENO5 interfaces between consecutive planes of a work unit
         self.K = ndim - 3 if ndim >= 3 else None
-        # axes whose derivatives are formed node by node from seven lines
-        self.P = list(range(ndim - 3)) if ndim >= 3 else []
+        before_k = list(range(ndim - 3)) if ndim >= 3 else []
+        rings = int(rings) if weno else 0
+        if not 0 <= rings <= len(before_k):
+            raise InputError(f"rings must be in 0..{len(before_k)} for {ndim} dimensions, got {rings}")
+        # ring sweep axes (outermost first) and the axes formed node by node from seven lines
+        self.J = before_k[len(before_k) - rings:]
+        self.P = before_k[:len(before_k) - rings]
         self.plane_axes = [] if self.K is None else list(range(ndim - 2))  # axes above the (A, B) plane
         self.pairwise = list(self.P) + ([] if (weno or self.K is None) else [self.K])
         self.ring = weno and self.K is not None
@@ -145,6 +225,17 @@ def _prologue(L, with_eps=True):
     return _indent(lines, 4)
 
 
+def _interface(D, slots, m, eps, right, ro, left, lo):
+    """``rows_interface`` over five difference slots ``slots`` (offsets) of ring ``D``."""
+    o = ", ".join(slots)
+    return [f"rows_interface({D}, {o},", f"               {m}, {eps}, {right}, {ro}, {left}, {lo})"]
+
+
+def _ring_slots(index, size, extra=""):
+    """The five slot offsets ``D_{index-2} .. D_{index+2}`` of a ring of ``size`` per slot."""
+    return [f"{_dslot(f'{index} + {d}' if d >= 0 else f'{index} - {-d}')} * {size}{extra}" for d in range(-2, 3)]
+
+
 def _derivative_lines(L, weno):
     """Per line: one-sided derivatives along every axis into the line buffers."""
     A, B, K = L.A, L.B, L.K
@@ -155,21 +246,18 @@ def _derivative_lines(L, weno):
         out.append(f"line_generic(w, nB, inv{B}, dx{B}, scheme, eps{B}, Ls, Rs)")
     if A is not None:
         if weno:
-            out += [f"diff_row(v, gbuf, obase, sA, r + 2, nA, per{A}, nB, inv{A}, DR, ((r + 17) % 5) * nB)",
-                    "rows_interface(DR, ((r + 13) % 5) * nB, ((r + 14) % 5) * nB, ((r + 15) % 5) * nB,",
-                    f"               ((r + 16) % 5) * nB, ((r + 17) % 5) * nB, nB, eps{A}, RA, 0, LA, "
-                    f"((r + 1) & 1) * nB)"]
+            out.append(f"diff_row(v, gbuf, obase, sA, r + 2, nA, per{A}, nB, inv{A}, DR, {_dslot('r + 2')} * nB)")
+            out += _interface("DR", _ring_slots("r", "nB"), "nB", f"eps{A}", "RA", "0", "LA",
+                              f"{_lslot('r + 1')} * nB")
         else:
             out.append(f"rows_generic(v, gbuf, obase, sA, r, nA, per{A}, nB, inv{A}, dx{A}, scheme, eps{A}, "
-                       f"LA, (r & 1) * nB, RA, 0)")
+                       f"LA, {_lslot('r')} * nB, RA, 0)")
     if L.ring:
         ks = "nr * nB"
-        out += [f"diff_row(v, gbuf, pbase + r * sA, s{K}, iK + 2, nK, per{K}, nB, inv{K}, DK, "
-                f"((iK + 17) % 5) * {ks} + rk)",
-                f"rows_interface(DK, ((iK + 13) % 5) * {ks} + rk, ((iK + 14) % 5) * {ks} + rk, "
-                f"((iK + 15) % 5) * {ks} + rk,",
-                f"               ((iK + 16) % 5) * {ks} + rk, ((iK + 17) % 5) * {ks} + rk, nB, eps{K}, RK, 0, "
-                f"LK, ((iK + 1) & 1) * {ks} + rk)"]
+        out.append(f"diff_row(v, gbuf, jb + r * sA, s{K}, iK + 2, nK, per{K}, nB, inv{K}, DK, "
+                   f"{_dslot('iK + 2')} * {ks} + rk)")
+        out += _interface("DK", _ring_slots("iK", ks, " + rk"), "nB", f"eps{K}", "RK", "0", "LK",
+                          f"{_lslot('iK + 1')} * {ks} + rk")
     for j, k in enumerate(L.pairwise):
         ik = "iK" if k == K else f"i{k}"
         if weno:
@@ -179,6 +267,48 @@ def _derivative_lines(L, weno):
             out.append(f"rows_generic(v, gbuf, rb - {ik} * s{k}, s{k}, {ik}, n{k}, per{k}, nB, inv{k}, dx{k}, "
                        f"scheme, eps{k}, LO, {j} * nB, RO, {j} * nB)")
     return out
+
+
+def _volume_rows(L, inner, outer_base, call):
+    """Loops over the rows of a J ring's volume (the inner J axes in full, the unit's
+    planes and lines): ``call(base0, offset)`` gives the statement per row."""
+    lines, depth = [], 0
+    for b in inner:
+        lines.append(" " * 4 * depth + f"for t{b} in range(n{b}):")
+        depth += 1
+    lines.append(" " * 4 * depth + "for tK in range(k0, k1):")
+    lines.append(" " * 4 * (depth + 1) + "for tr in range(r0, r1):")
+    base0 = " + ".join([outer_base] + [f"t{b} * s{b}" for b in inner] + [f"tK * s{L.K}", "tr * sA"])
+    idx = "0"
+    for b in inner:
+        idx = f"({idx}) * n{b} + t{b}"
+    off = f"((({idx}) * (k1 - k0) + (tK - k0)) * nr + (tr - r0)) * nB"
+    lines.append(" " * 4 * (depth + 2) + call(base0, off))
+    return lines
+
+
+def _j_nest(L, level, outer_base, kpart):
+    """The loops over the J axes from ``level`` inward, each with its ring update, around
+    ``kpart`` (the unit's planes)."""
+    if level == len(L.J):
+        return [f"jb = {outer_base}"] + kpart
+    a = L.J[level]
+    inner = L.J[level + 1:]
+    V = f"V{a}"
+    prime = _volume_rows(L, inner, outer_base, lambda b0, off: (
+        f"diff_row(v, gbuf, {b0}, s{a}, j, n{a}, per{a}, nB, inv{a}, DJ{a}, {_dslot('j')} * {V} + {off})"))
+    update = _volume_rows(L, inner, outer_base, lambda b0, off: (
+        f"diff_row(v, gbuf, {b0}, s{a}, i{a} + 2, n{a}, per{a}, nB, inv{a}, DJ{a}, {_dslot(f'i{a} + 2')} * {V} + "
+        f"{off})"))
+    body = [f"x{a} = lo{a} + i{a} * dx{a}", f"b{a} = {outer_base} + i{a} * s{a}", f"cur{a} = {_lslot(f'i{a}')} * {V}",
+            f"if i{a} == 0:"]
+    body += _indent(["for j in range(-3, 2):"] + _indent(prime, 4)
+                    + _interface(f"DJ{a}", _ring_slots("-1", V), V, f"eps{a}", f"RJ{a}", "0", f"LJ{a}", "0"), 4)
+    body += update
+    body += _interface(f"DJ{a}", _ring_slots(f"i{a}", V), V, f"eps{a}", f"RJ{a}", "0", f"LJ{a}",
+                       f"{_lslot(f'i{a} + 1')} * {V}")
+    body += _j_nest(L, level + 1, f"b{a}", kpart)
+    return [f"for i{a} in range(n{a}):"] + _indent(body, 4)
 
 
 def node_loop_lines(order, dmode, track, left, right, base, offset, count):
@@ -239,13 +369,13 @@ def node_loop_lines(order, dmode, track, left, right, base, offset, count):
     return node_loop
 
 
-def _source(ham, pb, order, weno, dmode, track):
+def _source(ham, pb, order, weno, dmode, track, rings=0):
     ndim = len(order)
     inv = [0] * ndim
     for m, g in enumerate(order):
         inv[g] = m
     r = range(ndim)
-    L = _Layout(ndim, weno)
+    L = _Layout(ndim, weno, rings)
     A, B, K = L.A, L.B, L.K
 
     def game(seq):  # internal-order names -> game-order tuple text
@@ -258,15 +388,16 @@ def _source(ham, pb, order, weno, dmode, track):
     if L.ring:
         left[K] = "LK[_U(kcur + rk + i)]"
         right[K] = "RK[i]"
+    for a_ in L.J:
+        left[a_] = f"LJ{a_}[_U(cur{a_} + o{a_} + i)]"
+        right[a_] = f"RJ{a_}[_U(o{a_} + i)]"
     for j, k in enumerate(L.pairwise):
         left[k] = f"LO[_U({j} * nB + i)]"
         right[k] = f"RO[_U({j} * nB + i)]"
     xs = game([f"x{k}" for k in r])
     node_loop = node_loop_lines(order, dmode, track, left, right, "rb", f"i * dx{B}", "nB")
     # ------------------------------------------------------------ the stage kernel
-    st = ["", "", '@njit(cache=True, parallel=True, error_model="numpy")',
-          "def stage(v, y0, out, shape, lo, dx, periodic, scheme, eps, plo, phi, params,",
-          "          clamp, combine, dt, a, b, kblk, nblk, alpha_max):"]
+    st = ["", "", '@njit(cache=True, parallel=True, error_model="numpy")'] + _def_line("stage", STAGE_ARGS)
     st += _prologue(L)
     st += _indent(["klen = (nK + kblk - 1) // kblk",
                    "blen = (nA + nblk - 1) // nblk",
@@ -281,53 +412,68 @@ def _source(ham, pb, order, weno, dmode, track):
         u += [f"i{k} = (o // q{k}) % n{k}", f"x{k} = lo{k} + i{k} * dx{k}"]
     u.append("pbase = " + " + ".join([f"i{k} * s{k}" for k in L.P] + ["0"]))
     u += ["w = np.empty(nB + 6)", "dd = np.empty(nB + 5)", "Ls = np.empty(nB + 1)", "Rs = np.empty(nB + 1)",
-          "LA = np.empty(2 * nB)", "RA = np.empty(nB)", "DR = np.empty(5 * nB)",
+          f"LA = np.empty({SIDES} * nB)", "RA = np.empty(nB)", f"DR = np.empty({RING} * nB)",
           "gbuf = np.empty(7 * nB, v.dtype)", f"LO = np.empty({max(1, len(L.pairwise))} * nB)",
           f"RO = np.empty({max(1, len(L.pairwise))} * nB)", f"AL = np.empty({ndim} * nB)"]
     if L.ring:
-        u += ["DK = np.empty(5 * nr * nB)", "LK = np.empty(2 * nr * nB)", "RK = np.empty(nB)"]
+        u += [f"DK = np.empty({RING} * nr * nB)", f"LK = np.empty({SIDES} * nr * nB)", "RK = np.empty(nB)"]
+    # J rings: one volume per slot, the unit's part of the axes inside the ring's axis
+    for idx in range(len(L.J) - 1, -1, -1):
+        a_ = L.J[idx]
+        if idx == len(L.J) - 1:
+            u.append(f"V{a_} = max(k1 - k0, 0) * nr * nB")
+        else:
+            u.append(f"V{a_} = n{L.J[idx + 1]} * V{L.J[idx + 1]}")
+        u += [f"DJ{a_} = np.empty({RING} * V{a_})", f"LJ{a_} = np.empty({SIDES} * V{a_})", f"RJ{a_} = np.empty(V{a_})"]
     u += [f"m{k} = 0.0" for k in r]
+    kpart = []
     if L.ring:
         ks = "nr * nB"
-        u += ["if k0 < k1:",
-              "    for r in range(r0, r1):",
-              "        rk = (r - r0) * nB",
-              "        for j in range(k0 - 3, k0 + 2):",
-              f"            diff_row(v, gbuf, pbase + r * sA, s{K}, j, nK, per{K}, nB, inv{K}, DK, "
-              f"((j + 15) % 5) * {ks} + rk)",
-              f"        rows_interface(DK, ((k0 + 12) % 5) * {ks} + rk, ((k0 + 13) % 5) * {ks} + rk, "
-              f"((k0 + 14) % 5) * {ks} + rk,",
-              f"                       ((k0 + 15) % 5) * {ks} + rk, ((k0 + 16) % 5) * {ks} + rk, nB, eps{K}, "
-              f"RK, 0, LK, (k0 & 1) * {ks} + rk)"]
+        kpart += ["if k0 < k1:",
+                  "    for r in range(r0, r1):",
+                  "        rk = (r - r0) * nB",
+                  "        for j in range(k0 - 3, k0 + 2):",
+                  f"            diff_row(v, gbuf, jb + r * sA, s{K}, j, nK, per{K}, nB, inv{K}, DK, "
+                  f"{_dslot('j')} * {ks} + rk)"]
+        kpart += _indent(_interface("DK", _ring_slots("k0 - 1", ks, " + rk"), "nB", f"eps{K}", "RK", "0", "LK",
+                                    f"{_lslot('k0')} * {ks} + rk"), 8)
     plane = []
     if K is not None:
-        plane += [f"x{K} = lo{K} + iK * dx{K}", f"obase = pbase + iK * s{K}"]
+        plane += [f"x{K} = lo{K} + iK * dx{K}", f"obase = jb + iK * s{K}"]
     else:
-        plane += ["obase = pbase"]
+        plane += ["obase = jb"]
     if L.ring:
-        plane.append("kcur = (iK & 1) * nr * nB")
+        plane.append(f"kcur = {_lslot('iK')} * nr * nB")
     if A is not None and weno:
         plane += ["if r0 < r1:",
                   "    for j in range(r0 - 3, r0 + 2):",
-                  f"        diff_row(v, gbuf, obase, sA, j, nA, per{A}, nB, inv{A}, DR, ((j + 15) % 5) * nB)",
-                  "    rows_interface(DR, ((r0 + 12) % 5) * nB, ((r0 + 13) % 5) * nB, ((r0 + 14) % 5) * nB,",
-                  f"                   ((r0 + 15) % 5) * nB, ((r0 + 16) % 5) * nB, nB, eps{A}, RA, 0, LA, "
-                  f"(r0 & 1) * nB)"]
-    row = ["rb = obase + r * sA", "rk = (r - r0) * nB", "cur = (r & 1) * nB"]
+                  f"        diff_row(v, gbuf, obase, sA, j, nA, per{A}, nB, inv{A}, DR, {_dslot('j')} * nB)"]
+        plane += _indent(_interface("DR", _ring_slots("r0 - 1", "nB"), "nB", f"eps{A}", "RA", "0", "LA",
+                                    f"{_lslot('r0')} * nB"), 4)
+    row = ["rb = obase + r * sA", "rk = (r - r0) * nB", f"cur = {_lslot('r')} * nB"]
     if A is not None:
         row.append(f"x{A} = lo{A} + r * dx{A}")
+    for idx in range(len(L.J) - 1, -1, -1):  # each node's offset in the J rings' volumes
+        a_ = L.J[idx]
+        if idx == len(L.J) - 1:
+            row.append(f"o{a_} = (iK - k0) * nr * nB + rk")
+        else:
+            b_ = L.J[idx + 1]
+            row.append(f"o{a_} = i{b_} * V{b_} + o{b_}")
     row += _derivative_lines(L, weno) + node_loop
     plane += ["for r in range(r0, r1):"] + _indent(row, 4)
-    u += ["for iK in range(k0, k1):"] + _indent(plane, 4)
+    kpart += ["for iK in range(k0, k1):"] + _indent(plane, 4)
+    u += _j_nest(L, 0, "pbase", kpart)
     u += [f"alpha_max[unit, {k}] = m{k}" for k in r]
     st += _indent(u, 8)
 
     # ------------------------------------------------------------ the bound kernel
-    bd = ["", "", '@njit(cache=True, parallel=True, error_model="numpy")',
-          "def bound(shape, lo, dx, plo, phi, params, alpha_max):"]
-    bd += _prologue(L, with_eps=False)
+    # (no rings: one work unit per index of the axes before K)
+    L0 = _Layout(ndim, weno, 0)
+    bd = ["", "", '@njit(cache=True, parallel=True, error_model="numpy")'] + _def_line("bound", BOUND_ARGS)
+    bd += _prologue(L0, with_eps=False)
     bl = [f"m{k} = 0.0" for k in r]
-    for k in L.P:
+    for k in L0.P:
         bl += [f"i{k} = (o // q{k}) % n{k}", f"x{k} = lo{k} + i{k} * dx{k}"]
     inner = [f"x{B} = lo{B} + i * dx{B}",
              f"al = _pb(({xs},), ({game([f'plo{k}' for k in r])},), ({game([f'phi{k}' for k in r])},), params)"]
@@ -346,7 +492,7 @@ def _source(ham, pb, order, weno, dmode, track):
                           pb_mod=pb.__module__, pb_name=pb.__name__, ndim=ndim, order=tuple(order),
                           variant=f"{'WENO5' if weno else 'generic'} scheme, dissipation "
                                   f"{Dissipation(dmode).label}, "
-                                  f"{'tracked' if track else 'fixed'} CFL bound")
+                                  f"{'tracked' if track else 'fixed'} CFL bound, {len(L.J)} ring sweep axes")
     return head + "\n".join(st + bd) + "\n"
 
 
@@ -361,7 +507,7 @@ def _check_kernel_function(fn, role):
         )
 
 
-def _module(ham, pb, order, weno, dmode, track):
+def _module(ham, pb, order, weno, dmode, track, rings=0):
     _check_kernel_function(ham, "hamiltonian")
     _check_kernel_function(pb, "partial_bounds")
     order = tuple(int(k) for k in order)
@@ -371,13 +517,15 @@ def _module(ham, pb, order, weno, dmode, track):
         raise InputError(f"dmode must be one of {[int(d) for d in Dissipation]}, got {dmode!r}")
     dmode = Dissipation(dmode)
     weno, track = bool(weno), bool(track) or dmode != Dissipation.GLOBAL
-    src = _source(ham, pb, order, weno, dmode, track)
+    rings = int(rings) if weno else 0
+    src = _source(ham, pb, order, weno, dmode, track, rings)
     deps = (source_hash(ham.py_func), source_hash(pb.py_func), source_hash(stencils))
-    tag = "".join(str(k) for k in order) + ("w" if weno else "g") + str(int(dmode)) + ("t" if track else "f")
+    tag = ("".join(str(k) for k in order) + ("w" if weno else "g") + str(int(dmode)) + ("t" if track else "f")
+           + (f"j{rings}" if rings else ""))
     return load_generated_module(f"stage{len(order)}d_{tag}", src, deps)
 
 
-def stage_kernel(ham, pb, ndim, order=None, *, weno=True, dmode=0, track=True):
+def stage_kernel(ham, pb, ndim, order=None, *, weno=True, dmode=0, track=True, rings=0):
     """The generated stage kernel for a game's (hamiltonian, partial_bounds).
 
     Parameters
@@ -393,8 +541,14 @@ def stage_kernel(ham, pb, ndim, order=None, *, weno=True, dmode=0, track=True):
         Lax-Friedrichs variant: global, local, local-local.
     track : bool
         Record the largest ``alpha_i`` per work unit (always on for local dissipation).
+    rings : int
+        How many of the axes before the sweep axis (the innermost ones) share WENO5
+        interfaces through rings instead of being formed node by node (WENO5 only; see the
+        module docstring).  The work units are then the indices of the remaining ones.
+
+    Call it with :func:`call_stage` (arguments by the names of :data:`STAGE_ARGS`).
     """
-    return _module(ham, pb, tuple(range(ndim)) if order is None else order, weno, dmode, track).stage
+    return _module(ham, pb, tuple(range(ndim)) if order is None else order, weno, dmode, track, rings).stage
 
 
 def bound_kernel(ham, pb, ndim, order=None):

@@ -24,7 +24,7 @@ from . import stencils
 from .dynamics import Dynamics
 from .grid import Grid
 from .guard import STEP_LIMIT, SolveError, StepGuard, check_dynamics, check_problem, feasibility
-from .kernels import Dissipation, bound_kernel, stage_kernel
+from .kernels import Dissipation, bound_kernel, call_bound, call_stage, stage_kernel
 from .result import Result
 from .errors import InputError, InputTypeError
 
@@ -249,28 +249,60 @@ def _validate(grid, dynamics, target, horizon, settings, mode, obstacle, keep, c
 
 # ---------------------------------------------------------------------------- solver
 def internal_order(grid):
-    """Axis order the kernels store the value array in: periodic axes first.
+    """Axis order the kernels store the value array in: periodic axes first, then the
+    others from the fewest nodes to the most (ties in the game's order).
 
     The kernel's innermost loop runs along the last internal axis.  Periodic axes are
     usually angles, and whatever a game computes from an angle (``cos(psi)``) is then
-    constant along each line and hoisted out of that loop.
+    constant along each line and hoisted out of that loop.  The longest remaining axis last
+    gives the longest lines (the per-line work of the kernel is spread over more nodes: the
+    two-cars-slip preset's 9-node yaw-rate axis last cost about 1.4 times more per node).
     """
-    return tuple([k for k in range(grid.ndim) if grid.periodic[k]]
-                 + [k for k in range(grid.ndim) if not grid.periodic[k]])
+    periodic = [k for k in range(grid.ndim) if grid.periodic[k]]
+    other = sorted((k for k in range(grid.ndim) if not grid.periodic[k]), key=lambda k: (grid.shape[k], k))
+    return tuple(periodic + other)
 
 
-def _units(shape, threads):
+#: Largest volume (nodes) of a ring sweep axis' slot: a ring holds 8 such volumes of float64
+#: per work unit (8 MiB at 131072 nodes).  Measured, one thread, two-pursuers 13^6: 51.9 ns
+#: per point-stage with no ring, 45 with one (2197-node slots), 40 with two (28561).
+RING_VOLUME = 131072
+
+
+def ring_axes(shape, threads, weno=True):
+    """How many of the axes before the sweep axis get WENO5 interface sharing through rings
+    (:mod:`hjreach.kernels`), innermost first: while the ring's slot volume stays within
+    :data:`RING_VOLUME` nodes and at least ``2 threads`` work units remain."""
+    ndim = len(shape)
+    if not weno or ndim < 4:
+        return 0
+    rings = 0
+    while rings < ndim - 3:
+        cand = rings + 1
+        kblk, nblk = _units(shape, threads, cand)
+        axis = ndim - 3 - cand  # the axis this promotes
+        volume = int(np.prod(shape[axis + 1:ndim - 3], dtype=np.int64)) * (-(-shape[-3] // kblk)) \
+            * (-(-shape[-2] // nblk)) * shape[-1]
+        n_outer = int(np.prod(shape[:axis], dtype=np.int64))
+        if volume > RING_VOLUME or n_outer * kblk * nblk < 2 * threads:
+            break
+        rings = cand
+    return rings
+
+
+def _units(shape, threads, rings=0):
     """Work units of a stage: ``(kblk, nblk)`` blocks along the sweep axis (the last axis
     above the (A, B) plane of :mod:`hjreach.kernels`) and along A.
 
     A block restarts the WENO5 interface sharing along its axis (a few extra lines), so
     blocks are kept at least 12 lines long; about four units per thread balance the load.
+    The units are counted over the axes before K that are not ring sweep axes (``rings``).
     """
     ndim = len(shape)
     if ndim == 1:
         return 1, 1
     want = 4 * threads
-    n_outer = int(np.prod(shape[:-3], dtype=np.int64)) if ndim >= 3 else 1
+    n_outer = int(np.prod(shape[:max(ndim - 3 - rings, 0)], dtype=np.int64)) if ndim >= 3 else 1
     if n_outer >= want:
         return 1, 1
     nblk = max(1, min(-(-want // n_outer), shape[-2] // 12))
@@ -285,9 +317,10 @@ class _Stepper:
 
     The value arrays it works on are flat and in the internal axis order ``order``
     (default: the grid's own order); :meth:`to_internal` and :meth:`to_game` convert.
+    ``rings``: ring sweep axes of the kernel (default: :func:`ring_axes` of the grid).
     """
 
-    def __init__(self, grid, dynamics, settings, mode, order=None):
+    def __init__(self, grid, dynamics, settings, mode, order=None, rings=None):
         self.grid = grid
         self.settings = settings
         self.dtype = np.dtype(settings.dtype)
@@ -307,8 +340,12 @@ class _Stepper:
         self.needs_ranges = self.dmode == Dissipation.LOCAL or (self.dmode == Dissipation.GLOBAL
                                                                 and self.bounds_depend_on_p)
         ham, pb = dynamics.kernel_functions()
+        shape = tuple(grid.shape[k] for k in self.order)
+        # ring sweep axes of the kernel (tests may fix the number; WENO5 only)
+        self.rings = (ring_axes(shape, numba.get_num_threads(), self.scheme.weno_kernel) if rings is None
+                      else int(rings) if self.scheme.weno_kernel else 0)
         self.kernel = stage_kernel(ham, pb, grid.ndim, self.order, weno=self.scheme.weno_kernel, dmode=self.dmode,
-                                   track=not self.fixed_bound)
+                                   track=not self.fixed_bound, rings=self.rings)
         self.bound_kernel = bound_kernel(ham, pb, grid.ndim, self.order) if self.fixed_bound else None
         self._set_grid(grid)
 
@@ -320,8 +357,10 @@ class _Stepper:
         self.dx = np.array([grid.spacing[k] for k in o], dtype=np.float64)
         self.inv_dx = 1.0 / self.dx
         self.periodic = np.array([grid.periodic[k] for k in o], dtype=np.bool_)
-        self.kblk, self.nblk = _units(self.internal_shape, numba.get_num_threads())
-        self.n_outer = int(np.prod(self.internal_shape[:-3], dtype=np.int64)) if grid.ndim > 3 else 1
+        self.kblk, self.nblk = _units(self.internal_shape, numba.get_num_threads(), self.rings)
+        # work units: the indices of the axes before K that are not ring sweep axes
+        self.n_outer = int(np.prod(self.internal_shape[:max(grid.ndim - 3 - self.rings, 0)], dtype=np.int64))
+        self.n_bound = int(np.prod(self.internal_shape[:-3], dtype=np.int64)) if grid.ndim > 3 else 1
         self.alpha_max = np.zeros((self.n_outer * self.kblk * self.nblk, grid.ndim))
         self.no_range = np.zeros(grid.ndim)
         self._bound = None
@@ -347,8 +386,9 @@ class _Stepper:
     def cfl_bound(self):
         """``sum_i max_x alpha_i / dx_i`` for dissipation bounds that do not depend on V."""
         if self._bound is None:
-            amax = np.zeros((self.n_outer, self.grid.ndim))
-            self.bound_kernel(self.shape, self.lo, self.dx, self.no_range, self.no_range, self.params, amax)
+            amax = np.zeros((self.n_bound, self.grid.ndim))
+            call_bound(self.bound_kernel, shape=self.shape, lo=self.lo, dx=self.dx, plo=self.no_range,
+                       phi=self.no_range, params=self.params, alpha_max=amax)
             self._bound = float(np.dot(amax.max(axis=0), self.inv_dx))
         return self._bound
 
@@ -360,9 +400,10 @@ class _Stepper:
             plo, phi = stencils.derivative_ranges(v, self.shape, self.periodic, self.dx, self.code, self.hw, eps)
         else:
             plo = phi = self.no_range
-        self.kernel(v, v if y0 is None else y0, out, self.shape, self.lo, self.dx, self.periodic, self.code,
-                    eps, plo, phi, self.params, self.clamp, combine, dt, a, b, self.kblk, self.nblk,
-                    self.alpha_max)
+        call_stage(self.kernel, v=v, y0=v if y0 is None else y0, out=out, shape=self.shape, lo=self.lo, dx=self.dx,
+                   periodic=self.periodic, scheme=self.code, eps=eps, plo=plo, phi=phi, params=self.params,
+                   clamp=self.clamp, combine=combine, dt=dt, a=a, b=b, kblk=self.kblk, nblk=self.nblk,
+                   alpha_max=self.alpha_max)
         if self.fixed_bound:
             return self.cfl_bound()
         return float(np.dot(self.alpha_max.max(axis=0), self.inv_dx))

@@ -79,6 +79,48 @@ def car_np(X, P, plo, phi, prm=(1.0, 0.7, 0.2)):
     return h, [abs(X[3] * np.cos(X[1])) + d, w * one, abs(X[3] * np.sin(X[1])) + d, a * one]
 
 
+@njit(cache=True)
+def car5_ham(x, p, prm):
+    # x = (x, y, theta, v, w): xdot = v cos theta + d, ydot = v sin theta + d, thetadot = w,
+    # vdot = a u1, wdot = b u2
+    return (p[0] * x[3] * math.cos(x[2]) + p[1] * x[3] * math.sin(x[2]) + p[2] * x[4]
+            - prm[0] * abs(p[3]) - prm[1] * abs(p[4]) + prm[2] * (abs(p[0]) + abs(p[1])))
+
+
+@njit(cache=True)
+def car5_bounds(x, p_lo, p_hi, prm):
+    return (abs(x[3] * math.cos(x[2])) + prm[2], abs(x[3] * math.sin(x[2])) + prm[2], abs(x[4]), prm[0], prm[1])
+
+
+class Car5D(hjreach.Dynamics):
+    name = "car-5d"
+    state_names = ("x", "y", "theta", "v", "w")
+    hamiltonian = car5_ham
+    partial_bounds = car5_bounds
+
+    def __init__(self):
+        super().__init__(np.array([1.0, 0.8, 0.2]))
+
+
+def car5_np(X, P, plo, phi, prm=(1.0, 0.8, 0.2)):
+    a, b, d = prm
+    h = (P[0] * X[3] * np.cos(X[2]) + P[1] * X[3] * np.sin(X[2]) + P[2] * X[4] - a * abs(P[3]) - b * abs(P[4])
+         + d * (abs(P[0]) + abs(P[1])))
+    one = np.ones_like(X[0])
+    return h, [abs(X[3] * np.cos(X[2])) + d, abs(X[3] * np.sin(X[2])) + d, abs(X[4]), a * one, b * one]
+
+
+def two_pursuers_np(X, P, plo, phi, prm=(5.0, 5.0, 1.0, 1.0)):
+    """games.two_pursuers written again with numpy (module docstring there)."""
+    v1, v2, w1, w2 = prm
+    sigma = P[0] * X[1] - P[1] * X[0] - P[2] + P[3] * X[4] - P[4] * X[3] - P[5]
+    h = (P[0] * (-v2 + v1 * np.cos(X[2])) + P[1] * v1 * np.sin(X[2]) + P[3] * (-v2 + v1 * np.cos(X[5]))
+         + P[4] * v1 * np.sin(X[5]) - w1 * (abs(P[2]) + abs(P[5])) + w2 * abs(sigma))
+    one = np.ones_like(X[0])
+    return h, [abs(-v2 + v1 * np.cos(X[2])) + w2 * abs(X[1]), abs(v1 * np.sin(X[2])) + w2 * abs(X[0]), (w1 + w2) * one,
+               abs(-v2 + v1 * np.cos(X[5])) + w2 * abs(X[4]), abs(v1 * np.sin(X[5])) + w2 * abs(X[3]), (w1 + w2) * one]
+
+
 def air3d_np(X, P, plo, phi, prm=(5.0, 5.0, 1.0, 1.0)):
     va, vb, ua, ub = prm
     h = (P[0] * (-va + vb * np.cos(X[2])) + P[1] * vb * np.sin(X[2]) + ua * abs(X[1] * P[0] - X[0] * P[1] - P[2])
@@ -178,9 +220,9 @@ def reference_rate(grid, values, ham_np, scheme="weno5", dissipation="global", c
     return (np.minimum(rate, 0.0) if clamp else rate), bound
 
 
-def kernel_rate(grid, dyn, values, order, blocks=None, **settings):
+def kernel_rate(grid, dyn, values, order, blocks=None, rings=None, **settings):
     mode = settings.pop("mode", "brs")
-    st = _Stepper(grid, dyn, SolverSettings(**settings), mode, order=order)
+    st = _Stepper(grid, dyn, SolverSettings(**settings), mode, order=order, rings=rings)
     if blocks is not None:
         st.kblk, st.nblk = blocks
         st.alpha_max = np.zeros((st.n_outer * st.kblk * st.nblk, grid.ndim))
@@ -219,7 +261,7 @@ def test_air3d_weno5_glf_tube(air3d, blocks, global_eps):
     """3-D, psi moved to the front (the solver's order), several work-unit splittings."""
     grid, values = air3d
     order = internal_order(grid)
-    assert order == (2, 0, 1)
+    assert order == (2, 1, 0)  # periodic first, then the others from the fewest nodes
     got, b = kernel_rate(grid, Air3DReference(), values, order, blocks, mode="brt",
                          weno_epsilon="global" if global_eps else "local")
     want, bw = reference_rate(grid, values, air3d_np, clamp=True, global_eps=global_eps)
@@ -273,17 +315,49 @@ def test_eno2_generic_path_2d():
     check(got, want, b, bw)
 
 
-@pytest.mark.parametrize("blocks", [None, (1, 2)])
-def test_4d_sweep_and_pairwise_axes(blocks):
-    """4-D with the periodic axis second: internal order (1, 0, 2, 3), one pairwise axis,
-    the sweep axis and the (A, B) plane all used."""
+@pytest.mark.parametrize("rings", [0, 1])
+@pytest.mark.parametrize("blocks", [None, (1, 2), (2, 1)])
+def test_4d_sweep_and_pairwise_axes(blocks, rings):
+    """4-D with the periodic axis second: internal order (1, 2, 0, 3), the axis before K
+    pairwise (rings=0) or a ring sweep axis (rings=1), the sweep axis and the (A, B) plane
+    all used."""
     grid = hjreach.Grid((-3.0, 0.0, -3.0, 0.5), (3.0, 2 * np.pi, 3.0, 2.0), (9, 10, 8, 9),
                         periodic=(False, True, False, False))
     values = smooth_field(grid, 4)
     order = internal_order(grid)
-    assert order == (1, 0, 2, 3)
-    got, b = kernel_rate(grid, Car4D(), values, order, blocks)
+    assert order == (1, 2, 0, 3)
+    got, b = kernel_rate(grid, Car4D(), values, order, blocks, rings=rings)
     want, bw = reference_rate(grid, values, car_np)
+    check(got, want, b, bw)
+
+
+@pytest.mark.parametrize("rings,blocks", [(0, None), (2, (2, 1))])
+def test_5d_pairwise_and_ring_axes(rings, blocks):
+    """5-D, periodic axis third (internal order (2, 0, 3, 1, 4)): the two axes before K
+    pairwise, one ring sweep axis and one pairwise, or both ring sweep axes."""
+    grid = hjreach.Grid((-3.0, -3.0, 0.0, 0.5, -1.0), (3.0, 3.0, 2 * np.pi, 2.0, 1.0), (7, 8, 9, 7, 8),
+                        periodic=(False, False, True, False, False))
+    values = smooth_field(grid, 5)
+    order = internal_order(grid)
+    assert order == (2, 0, 3, 1, 4)
+    got, b = kernel_rate(grid, Car5D(), values, order, blocks, rings=rings, mode="brt")
+    want, bw = reference_rate(grid, values, car5_np, clamp=True)
+    check(got, want, b, bw)
+
+
+@pytest.mark.parametrize("rings,blocks", [(1, None), (3, (2, 1))])
+def test_6d_two_pursuers(rings, blocks):
+    """The 6-D game of games.two_pursuers: three axes before K, one or all three of them
+    ring sweep axes (the rest pairwise)."""
+    from games.two_pursuers import TwoPursuers
+
+    grid = hjreach.Grid((-6.0, -10.0, 0.0, -6.0, -10.0, 0.0), (20.0, 10.0, 2 * np.pi, 20.0, 10.0, 2 * np.pi),
+                        (7, 8, 7, 7, 7, 8), periodic=(False, False, True, False, False, True))
+    values = smooth_field(grid, 6)
+    order = internal_order(grid)
+    assert order == (2, 5, 0, 3, 4, 1)
+    got, b = kernel_rate(grid, TwoPursuers(), values, order, blocks, rings=rings)
+    want, bw = reference_rate(grid, values, two_pursuers_np)
     check(got, want, b, bw)
 
 
