@@ -37,8 +37,9 @@ def slipping_pursuer_overrides(game: str, speed_mps, friction, method: str = "fo
         Robot speed (m/s), ``> 0``.
     friction : float
         Friction coefficient mu, ``> 0``.
-    method : {"formula", "esc"}
-        Radius by (6.6) or measured in a closed-loop ESC sharpest turn.
+    method : {"formula", "esc", "formula+torque"}
+        Radius by (6.6), measured in a closed-loop ESC sharpest turn, or (6.6) capped by
+        the wheel torque bound (:func:`wmr.equivalent.min_turn_radius_torque`).
 
     Returns
     -------

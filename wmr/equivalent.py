@@ -19,6 +19,22 @@ get it:
 The turn-rate bound handed to a game is ``v / R`` (the seed's Fig. 6.16: 2 / 1.3 = 1.54 rad/s;
 Fig. 6.17: 3 / 8.8 = 0.34 rad/s).
 
+(c) **Torque bound** (not in the dissertation; ``method="formula+torque"``): (6.6) is a traction limit
+    and falls like ``1 / mu``, but the wheels' torque bound ``tau_max`` (1.24 N m) caps the yaw rate
+    the robot can hold whatever the road.  In a steady turn without slip (the limit ``mu -> inf``;
+    :mod:`wmr.model` with ``omega' = v' = eta_dot = 0``) ``F3 = M omega v``, the yaw moment gives
+    ``(F1 - F2) b = F3 d`` and the forward balance ``F1 + F2 = -M d omega^2``, so the inner wheel
+    needs ``|F2| = M d omega (v / b + omega) / 2 <= tau_max / r``::
+
+        omega_max(v) = ( -v/b + sqrt((v/b)^2 + 8 tau_max / (r M d)) ) / 2,   R_torque = v / omega_max
+
+    (3.84, 2.77, 2.10 rad/s and 0.26, 0.72, 1.43 m at 1, 2, 3 m/s).  Checked in closed loop: the
+    yaw-rate tracking of :mod:`wmr.esc` on friction 3 and 30 holds 0.98-0.97 of ``omega_max`` at the
+    commanded speed, and a command 10 % above it loses the speed (the torques saturate).  The
+    equivalent radius is then ``max(R_(6.6), R_torque)``: above friction 0.38 (1 m/s), 0.54 (2 m/s),
+    0.62 (3 m/s) the torque, not the road, sets it, and as friction grows the equivalent pursuer
+    tends to the torque-limited car, not to a pursuer that turns at will.
+
 Seed Table I prints eta_opt = 1.1 m/s at v = 3; with a constant optimal slip angle it is 0.54 m/s
 (0.18 v), which reproduces the printed radii 8.8 and 2.9 m; 1.1 would give 9.3 and 3.1 m. The
 printed 0.3 m at v = 1, mu = 0.3 is (6.6)'s 0.33 m rounded to one decimal. The moment balance of
@@ -46,7 +62,8 @@ from .traction import LATERAL, MagicFormula, check_friction
 
 __all__ = ["SEED_TABLE_I", "format_table_one", "format_equivalent", "optimal_slip_angle", "max_lateral_force",
            "optimal_lateral_slip",
-           "min_turn_radius_formula", "min_turn_radius_esc", "max_turn_rate",
+           "min_turn_radius_formula", "min_turn_radius_esc", "max_turn_rate", "torque_limited_turn_rate",
+           "min_turn_radius_torque", "METHODS",
            "EquivalentPursuer", "equivalent_pursuer", "table_one", "hc_whole_plane_capture",
            "fit_circle"]
 
@@ -95,6 +112,36 @@ def min_turn_radius_formula(speed_mps, friction, params: RobotParams = DEFAULT,
     return params.M * (v * v + eta * eta) * math.cos(theta) / max_lateral_force(mu, curve)
 
 
+def torque_limited_turn_rate(speed_mps, params: RobotParams = DEFAULT) -> float:
+    """Largest yaw rate (rad/s) the wheel torque bound holds in a steady turn without slip at
+    ``speed_mps`` (the module notes, (c))."""
+    v = _speed(speed_mps)
+    a = v / params.half_track_m
+    k = 8.0 * params.torque_limit_Nm / (params.wheel_radius_m * params.mass_kg * params.axle_offset_m)
+    return 0.5 * (-a + math.sqrt(a * a + k))
+
+
+def min_turn_radius_torque(speed_mps, params: RobotParams = DEFAULT) -> float:
+    """Smallest steady turning radius the wheel torque bound allows at ``speed_mps``, m
+    (``v / omega_max``, the limit of infinite friction)."""
+    v = _speed(speed_mps)
+    return v / torque_limited_turn_rate(v, params)
+
+
+#: Ways to get the equivalent pursuer's radius: (6.6), closed-loop ESC, (6.6) capped by the torque bound.
+METHODS = ("formula", "esc", "formula+torque")
+
+
+def _radius(v, mu, params, method):
+    if method == "formula":
+        return min_turn_radius_formula(v, mu, params)
+    if method == "esc":
+        return min_turn_radius_esc(v, mu, params)
+    if method == "formula+torque":
+        return max(min_turn_radius_formula(v, mu, params), min_turn_radius_torque(v, params))
+    raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+
+
 def fit_circle(x, y):
     """Least-squares (Kasa) circle through points; returns (xc, yc, radius), m."""
     x = np.asarray(x, dtype=float)
@@ -137,14 +184,11 @@ def min_turn_radius_esc(speed_mps, friction, params: RobotParams = DEFAULT, *, g
 def max_turn_rate(speed_mps, friction, params: RobotParams = DEFAULT, method="formula") -> float:
     """Turn-rate bound v / R of the equivalent kinematic pursuer, rad/s.
 
-    ``method``: ``"formula"`` (6.6) or ``"esc"`` (closed-loop measurement, slower).
+    ``method``: ``"formula"`` (6.6), ``"esc"`` (closed-loop measurement, slower) or
+    ``"formula+torque"`` ((6.6) capped by the wheel torque bound, the module notes (c)).
     """
     v = _speed(speed_mps)
-    if method == "formula":
-        return v / min_turn_radius_formula(v, friction, params)
-    if method == "esc":
-        return v / min_turn_radius_esc(v, friction, params)
-    raise ValueError(f"method must be 'formula' or 'esc', got {method!r}")
+    return v / _radius(v, friction, params, method)
 
 
 @dataclass(frozen=True)
@@ -163,12 +207,7 @@ def equivalent_pursuer(speed_mps, friction, params: RobotParams = DEFAULT,
     """Equivalent kinematic pursuer at speed v (m/s) on friction mu (radius and v / R)."""
     v = _speed(speed_mps)
     mu = check_friction(friction)
-    if method == "formula":
-        rad = min_turn_radius_formula(v, mu, params)
-    elif method == "esc":
-        rad = min_turn_radius_esc(v, mu, params)
-    else:
-        raise ValueError(f"method must be 'formula' or 'esc', got {method!r}")
+    rad = _radius(v, mu, params, method)
     if not (math.isfinite(rad) and rad > 0 and math.isfinite(v / rad)):
         raise InputError(f"speed {speed_mps!r} m/s on friction {friction!r} gives a turning radius of {rad:g} m "
                          "(out of floating-point range): give a speed and friction of ordinary size")
