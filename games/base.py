@@ -88,6 +88,32 @@ Methods and properties (abstract unless a default is given):
     optionally, ``frame_note`` (a line saying what the frame's coordinates mean).
     Default: capture radius, owner at the origin heading ``+x``, labelled "pursuer".
 
+Parameter sweeps (:mod:`games.sweep`): hooks with defaults that do nothing, so a game without
+them sweeps its own parameters and the generic measures only.
+
+``sweep_axes() -> dict`` (class method)
+    Derived axes a sweep may vary besides the parameters: name -> meaning (the Homicidal
+    Chauffeur's speed ratio ``g`` and ``l_over_R``).  Default ``{}``.
+``apply_sweep_axes(parameters, values, substituted) -> dict`` (class method)
+    The parameter overrides for one case's derived-axis ``values`` (only names of
+    :meth:`sweep_axes`), given the case's other ``parameters`` (after a substituted pursuer,
+    ``substituted`` True when the slipping robot set the pursuer's parameters).  Refuse
+    impossible values with an :class:`hjreach.InputError` naming the axis.  Default: none.
+``sweep_measures(result, summary) -> dict``
+    Extra summary columns of one solved case (the game's own facts and criteria, e.g. the
+    Homicidal Chauffeur's ``whole_plane`` flag next to (6.2)); ``summary`` holds the generic
+    measures (``growth_last``, ``growth_tol``, ``boundary_touch``: the list of touched edges
+    that are not :attr:`full_range_axes`).  Default ``{}``.
+``sweep_curves() -> dict`` (class method)
+    Analytic curves a phase map may draw: name -> ``(label, f)`` with ``y = f(x)`` on numpy
+    arrays (``"6.2"``).  Default ``{}``.
+``sweep_limits() -> dict`` (class method)
+    Reference solutions a sweep may compute next to its cases (``[limit] kind = ...``): name
+    -> :class:`SweepLimit`.  Default ``{}``.
+``full_range_axes`` (tuple of state names)
+    Axes whose domain is every admissible value (a yaw-rate axis spanning its bound): a set
+    touching their ends is not clipped.  Default ``()``.
+
 The registry
 ------------
 :data:`GAMES` maps names to classes.  :func:`get_game` and :func:`make_game` look games up
@@ -112,7 +138,7 @@ from hjreach import Dynamics
 from hjreach import targets as _targets
 from hjreach.errors import InputError, InputTypeError, number
 
-__all__ = ["Parameter", "NamedStart", "Game", "GAMES", "ROLES", "register", "get_game", "make_game",
+__all__ = ["Parameter", "NamedStart", "SweepLimit", "Game", "GAMES", "ROLES", "register", "get_game", "make_game",
            "load_plugins", "check_role"]
 
 ROLES = ("pursuer", "evader")
@@ -213,6 +239,29 @@ class NamedStart:
     outcome: str = ""
 
 
+@dataclass(frozen=True)
+class SweepLimit:
+    """A reference solution a game offers to sweeps (:meth:`Game.sweep_limits`).
+
+    Attributes
+    ----------
+    meaning : str
+        What it is, in a few words (for the plot legend and the spec error).
+    run : callable
+        ``run(scenario, cfg, measures, value, threads) -> dict``: ``scenario`` is the
+        :class:`games.scenario.Scenario` of the sweep's first case whose ``by`` axis has
+        ``value`` (its grid, horizon and scheme: solve the limit like that case), ``cfg`` the
+        spec's ``[limit]`` table, ``measures`` the sweep's ``[measures]``; returns a row with at
+        least ``volume`` and ``status``.  Runs on a Dask worker: a module-level function.
+    keys : tuple of str
+        The ``[limit]`` keys it reads besides ``kind`` and ``by``.
+    """
+
+    meaning: str
+    run: object
+    keys: tuple = ()
+
+
 class Game(Dynamics):
     """Base of every game (see the module docstring for the contract)."""
 
@@ -226,6 +275,8 @@ class Game(Dynamics):
     named_starts: tuple = ()
     presets: tuple = ()
     slip_aware_game: str = None
+
+    full_range_axes: tuple = ()
 
     def __init_subclass__(cls, register_game: bool = True, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -354,6 +405,34 @@ class Game(Dynamics):
     def plot_markers(self) -> dict:
         """Markers for :func:`hjreach.plotting.plot_result`."""
         return dict(capture_radius=self.capture_radius, pursuer=(0.0, 0.0, 0.0), pursuer_label="pursuer")
+
+
+    # ------------------------------------------------------------------ parameter sweeps
+    @classmethod
+    def sweep_axes(cls) -> dict:
+        """Derived sweep axes: name -> meaning (default none)."""
+        return {}
+
+    @classmethod
+    def apply_sweep_axes(cls, parameters: Mapping, values: Mapping, substituted: bool = False) -> dict:
+        """Parameter overrides for derived-axis ``values`` (default: none to apply)."""
+        if values:
+            raise InputError(f"game {cls.name} has no derived sweep axes (got {', '.join(values)})")
+        return {}
+
+    def sweep_measures(self, result, summary: Mapping) -> dict:
+        """Extra summary columns of a solved case (default none)."""
+        return {}
+
+    @classmethod
+    def sweep_curves(cls) -> dict:
+        """Analytic curves for phase maps: name -> (label, f) (default none)."""
+        return {}
+
+    @classmethod
+    def sweep_limits(cls) -> dict:
+        """Reference solutions for sweeps: name -> :class:`SweepLimit` (default none)."""
+        return {}
 
 
 # --------------------------------------------------------------------------- registry

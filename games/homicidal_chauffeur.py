@@ -47,7 +47,7 @@ import math
 import numpy as np
 from numba import njit
 
-from hjreach.errors import InputError
+from hjreach.errors import InputError, number
 
 from . import _checks
 from .base import Game, NamedStart, Parameter, check_role
@@ -110,6 +110,12 @@ def capture_margin(g: float, l_over_R: float) -> float:
     """``l/R`` minus the threshold of (6.2): positive where the whole plane is capture."""
     l_over_R = _checks.number("l_over_R", l_over_R, positive=True)
     return l_over_R - whole_plane_threshold(g)
+
+
+def _threshold_array(g):
+    """(6.2)'s threshold on an array of ``g`` in ``[0, 1]`` (for figures)."""
+    g = np.asarray(g, dtype=float)
+    return np.sqrt(1.0 - g ** 2) + g * np.arcsin(g) - 1.0
 
 
 def whole_plane_capture(v1: float, v2: float, R: float, l: float) -> bool:
@@ -334,6 +340,48 @@ class HomicidalChauffeur(Game):
                 "the edge the set is cut by the domain (a larger domain only moves the touch to a later time). "
                 "To see the tube before it reaches the edge, solve with --times and read the earlier times, "
                 "or a shorter --horizon")
+
+    # ------------------------------------------------------------------ parameter sweeps
+    @classmethod
+    def sweep_axes(cls) -> dict:
+        """The (6.2) plane's coordinates as sweep axes."""
+        return {"g": "speed ratio v2 / v1 (sets v2 = g v1)",
+                "l_over_R": "capture radius over turning radius (sets R = l / l_over_R)"}
+
+    @classmethod
+    def apply_sweep_axes(cls, parameters, values, substituted=False) -> dict:
+        """``g`` sets ``v2 = g v1`` (off the case's final ``v1``), ``l_over_R`` sets
+        ``R = l / l_over_R``; ``values`` are all of the case's axis values (a clash with
+        ``v2``, ``R`` or a substituted pursuer is refused)."""
+        out = {}
+        if "g" in values:
+            g = number("g", values["g"])
+            if not (0.0 < g < 1.0):
+                raise InputError(f"g (the speed ratio v2/v1) must be in (0, 1), got {values['g']!r}")
+            if "v2" in values:
+                raise InputError("give either g or v2, not both")
+            out["v2"] = g * float(parameters["v1"])
+        if "l_over_R" in values:
+            q = number("l_over_R", values["l_over_R"], positive=True)
+            if "R" in values or substituted:
+                raise InputError("give either l_over_R or the pursuer's R (or its friction), not both")
+            out["R"] = float(parameters["l"]) / q
+        return out
+
+    def sweep_measures(self, result, summary) -> dict:
+        """The (6.2) plane's coordinates, the margin of (6.2) and the computed ``whole_plane``
+        flag: the tube touches the domain edge or grew by more than ``growth_tol`` over the
+        last interval."""
+        g, q = self.speed_ratio, self.l / self.R
+        margin = capture_margin(g, q)
+        whole = bool(summary["boundary_touch"]) or summary["growth_last"] > summary["growth_tol"]
+        return dict(g=g, l_over_R=q, R=self.R, margin_6_2=margin, criterion_6_2=bool(margin > 0),
+                    whole_plane=whole, agrees_6_2=bool(whole == (margin > 0)))
+
+    @classmethod
+    def sweep_curves(cls) -> dict:
+        """The (6.2) threshold in the ``(g, l/R)`` plane."""
+        return {"6.2": ("(6.2): l/R = sqrt(1-g^2) + g asin(g) - 1", _threshold_array)}
 
     # ------------------------------------------------------------------ controls
     def optimal_controls(self, x, p):

@@ -316,6 +316,22 @@ class _SlipAwareBase(Game, register_game=False):
                      max_turn_rate_radps=m.w_max_radps, method="reduced model")
         return {"speed_mps": v, "friction": mu}, model
 
+    #: The w / w1_max axis spans every admissible yaw rate: touching its ends is not clipping.
+    full_range_axes = ("w",)
+
+    def sweep_measures(self, result, summary) -> dict:
+        """``volume_w0``: the volume of the slice ``w = 0`` (a robot that starts driving straight),
+        comparable with the kinematic game's volume one dimension lower."""
+        import hjreach
+        from hjreach.measures import subcell_volume
+
+        g = result.grid
+        z = np.linspace(g.lo[-1], g.hi[-1], g.shape[-1])
+        k = int(np.argmin(np.abs(z)))
+        sub = hjreach.Grid(g.lo[:-1], g.hi[:-1], g.shape[:-1], g.periodic[:-1])
+        return dict(volume_w0=subcell_volume(sub, np.ascontiguousarray(result.value[..., k]), 4),
+                    w1_max=self.w1_max, lag_s=self.lag_s, pursuer_radius_m=self.v1 / self.w1_max)
+
     def boundary_advice(self, horizon) -> str:
         """What a set touching the domain's edge means here (:func:`hjreach.measures.check_boundary`)."""
         return ("the w / w_max axis spans every admissible yaw rate and no information enters at its ends, so "

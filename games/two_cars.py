@@ -250,6 +250,22 @@ class TwoCars(Game):
                     "heading +x); psi = evader's heading - pursuer's heading")
         return dict(capture_radius=self.l, pursuer=(0.0, 0.0, 0.0), pursuer_label=self.frame, frame_note=note)
 
+    # ------------------------------------------------------------------ parameter sweeps
+    def sweep_measures(self, result, summary) -> dict:
+        """Both turning radii (m) next to the turn-rate bounds."""
+        return dict(R1=self.R1, R2=self.R2)
+
+    @classmethod
+    def sweep_limits(cls) -> dict:
+        """Where the friction atlas' volumes go as friction grows (:mod:`games.two_cars_limits`)."""
+        from .base import SweepLimit
+        from .two_cars_limits import holonomic_limit, torque_limited_limit
+
+        return {"torque-limited": SweepLimit("pursuer at the wheel-torque bound of its yaw rate",
+                                             torque_limited_limit),
+                "holonomic-pursuer": SweepLimit("pursuer that turns at will (the limit of (6.6))",
+                                                holonomic_limit, keys=("shape", "half_width"))}
+
     def in_frame(self, frame: str) -> TwoCars:
         """The same game in ``frame``."""
         return TwoCars(self.v1, self.v2, self.l, w1_max=self.w1_max, w2_max=self.w2_max, frame=frame)

@@ -250,7 +250,7 @@ def test_holonomic_pursuer_matches_its_closed_form():
     import hjreach
 
     from hjreach.measures import subcell_volume
-    from games.sweep.limits import HolonomicPursuer
+    from games.two_cars_limits import HolonomicPursuer
 
     v1, v2, l, T = 1.0, 0.6, 0.3, 1.0
     dyn = HolonomicPursuer(v1, v2, 1e-9, l)
@@ -295,13 +295,15 @@ def test_curve_disagreements_measure_distance_in_cells():
     gs, qs = np.linspace(0.2, 0.9, 8), np.linspace(0.0, 0.7, 8)  # cells 0.1 x 0.1
     rows = [row(i, g, q, bool(q > whole_plane_threshold(g))) for i, (g, q) in
             enumerate((g, q) for g in gs for q in qs)]
-    assert curve_disagreements(rows, x="g", y="l_over_R", flag="whole_plane")["disagree"] == []
+    assert curve_disagreements(rows, x="g", y="l_over_R", flag="whole_plane", curve="6.2",
+                               game="homicidal-chauffeur")["disagree"] == []
     # flip one case just above the curve and one far above it
     near = min(rows, key=lambda r: abs(r["l_over_R"] - whole_plane_threshold(r["g"]) - 0.03))
     far = next(r for r in rows if r["g"] == gs[0] and r["l_over_R"] == qs[-1])
     near["whole_plane"] = not near["whole_plane"]
     far["whole_plane"] = False
-    d = curve_disagreements(rows, x="g", y="l_over_R", flag="whole_plane")
+    d = curve_disagreements(rows, x="g", y="l_over_R", flag="whole_plane", curve="6.2",
+                               game="homicidal-chauffeur")
     assert {x["case_id"] for x in d["disagree"]} == {near["case_id"], far["case_id"]}
     cells = {x["case_id"]: x["cells"] for x in d["disagree"]}
     assert cells[near["case_id"]] <= 1.0 < cells[far["case_id"]]

@@ -8,8 +8,8 @@ the games' API (a registry with parameter metadata) is absorbed here and nowhere
   scenario's fields, the slipping pursuer (speed and friction, when there is one) and the CFL
   number.
 * :func:`axis_names` lists what a sweep may vary for a game: the game's parameters under their
-  game names (``v1``, ``v2``, ``R``, ``l``, ...), derived parameters (the Homicidal
-  Chauffeur's speed ratio ``g = v2/v1`` and ``l_over_R``), the slipping pursuer
+  game names (``v1``, ``v2``, ``R``, ``l``, ...), the game's derived axes
+  (:meth:`games.base.Game.sweep_axes`, e.g. a speed ratio), the slipping pursuer
   (``speed_mps``, ``friction``, ``method``), the grid (``shape``, ``lo``, ``hi``,
   ``half_width``), the horizon and the solver (``mode``, ``scheme``, ``time_integrator``,
   ``cfl``).
@@ -17,13 +17,14 @@ the games' API (a registry with parameter metadata) is absorbed here and nowhere
   :class:`games.scenario.Scenario`, the pursuer model and the CFL number.  It runs on the
   worker, so a case with impossible values fails there, as that case's error.
 
-A game may supply its own slipping pursuer (a class method ``slipping_robot_overrides``, see
-:func:`_slipping_pursuer`): that is how the friction atlas takes a slip-aware game.
+The slipping pursuer is substituted by :func:`games.pursuers.with_slipping_pursuer` (the game's
+``pursuer_overrides`` of the equivalent kinematic car of (6.6), or the game's own
+``slipping_robot_overrides``, as a slip-aware game has).
 
 Order in :func:`build_case`: game parameters and scenario fields first, then the slipping
-pursuer (it sets ``v1`` and the pursuer's turn bound: ``R`` for the Homicidal Chauffeur,
-``w1_max`` for two cars, by (6.6) of the dissertation), then the derived parameters (``g``
-scales the evader's speed off the final ``v1``; ``l_over_R`` sets ``R = l / (l/R)``).
+pursuer (it sets the pursuer's speed and turn bound through the game's ``pursuer_overrides``),
+then the game's derived axes (:meth:`games.base.Game.apply_sweep_axes`, which see the final
+pursuer).
 """
 from __future__ import annotations
 
@@ -36,20 +37,13 @@ from ..base import GAMES
 from ..scenario import Scenario, get_preset
 from ..scenario_file import read_table
 
-__all__ = ["resolve_base", "axis_names", "build_case", "game_of", "SCENARIO_AXES", "PURSUER_AXES",
-           "DERIVED_AXES"]
+__all__ = ["resolve_base", "axis_names", "build_case", "game_of", "SCENARIO_AXES", "PURSUER_AXES"]
 
 #: Scenario fields an axis may set (besides the game's parameters).
 SCENARIO_AXES = ("shape", "lo", "hi", "half_width", "periodic", "horizon", "mode", "scheme",
                  "time_integrator", "cfl")
 #: Axes of the slipping-robot pursuer (its equivalent kinematic car, (6.6)).
 PURSUER_AXES = ("speed_mps", "friction", "method")
-#: Derived parameters per game: name -> what it means.
-DERIVED_AXES = {
-    "homicidal-chauffeur": {"g": "speed ratio v2 / v1 (sets v2 = g v1)",
-                            "l_over_R": "capture radius over turning radius (sets R = l / l_over_R)"},
-    "two-cars": {},
-}
 
 _BASE_KEYS = {"name", "preset", "game", "scenario", "description", "parameters", "pursuer", "grid",
               "solver"}
@@ -92,7 +86,7 @@ def parameter_names(game: str) -> tuple:
 
 def axis_names(game: str) -> tuple:
     """Everything a sweep may vary for ``game``."""
-    return parameter_names(game) + tuple(DERIVED_AXES.get(game, {})) + PURSUER_AXES + SCENARIO_AXES
+    return parameter_names(game) + tuple(GAMES[game].sweep_axes()) + PURSUER_AXES + SCENARIO_AXES
 
 
 def _number(value, where):
@@ -202,24 +196,6 @@ def _shape(value, where):
     raise InputError(f"{where} must be an integer or a list of integers, got {value!r}")
 
 
-def _slipping_pursuer(scenario, speed_mps, friction, method):
-    """The scenario with the slipping robot as pursuer, and the pursuer model.
-
-    A game whose class has a ``slipping_robot_overrides(speed_mps, friction, method)`` class
-    method (returning ``(parameter overrides, model dict)``, e.g. a slip-aware game whose
-    parameters come from identifying the robot at that speed and friction) provides its own;
-    every other game gets the equivalent kinematic car of (6.6)
-    (:func:`games.pursuers.with_slipping_pursuer`).
-    """
-    hook = getattr(GAMES[scenario.game], "slipping_robot_overrides", None)
-    if hook is not None:
-        overrides, model = hook(speed_mps, friction, method)
-        return scenario.replace(**overrides), dict(model)
-    from ..pursuers import with_slipping_pursuer
-
-    return with_slipping_pursuer(scenario, speed_mps, friction, method)
-
-
 def build_case(base: dict, values: dict):
     """``(scenario, pursuer_model or None, cfl or None)`` for one case.
 
@@ -228,6 +204,7 @@ def build_case(base: dict, values: dict):
     """
     sc_dict = dict(base["scenario"])
     game = sc_dict["game"]
+    cls = GAMES[game]
     allowed = set(axis_names(game))
     unknown = sorted(set(values) - allowed)
     if unknown:
@@ -268,28 +245,18 @@ def build_case(base: dict, values: dict):
         if missing:
             raise InputError(f"the slipping pursuer needs {', '.join(missing)} (give them in [base.pursuer] "
                              "or as axes)")
-        clash = sorted({"v1", "R", "R1", "w1_max"} & set(values))
+        clash = sorted((set(cls.pursuer_parameters()) - set(PURSUER_AXES)) & set(values))
         if clash:
             raise InputError(f"give either the slipping pursuer (speed_mps, friction) or {', '.join(clash)}, not both")
-        scenario, model = _slipping_pursuer(scenario, pursuer["speed_mps"], pursuer["friction"],
-                                            pursuer.get("method", "formula"))
-    derived = {}
-    if "g" in values:
-        g = _number(values["g"], "g")
-        if not (0.0 < g < 1.0):
-            raise InputError(f"g (the speed ratio v2/v1) must be in (0, 1), got {values['g']!r}")
-        if "v2" in values:
-            raise InputError("give either g or v2, not both")
-        derived["v2"] = g * float(scenario.parameters["v1"])
-    if "l_over_R" in values:
-        q = _number(values["l_over_R"], "l_over_R")
-        if not (math.isfinite(q) and q > 0):
-            raise InputError(f"l_over_R must be a finite number > 0, got {values['l_over_R']!r}")
-        if "R" in values or (model is not None):
-            raise InputError("give either l_over_R or the pursuer's R (or its friction), not both")
-        derived["R"] = float(scenario.parameters["l"]) / q
-    if derived:
-        scenario = scenario.replace(**derived)
+        from ..pursuers import with_slipping_pursuer
+
+        scenario, model = with_slipping_pursuer(scenario, pursuer["speed_mps"], pursuer["friction"],
+                                                pursuer.get("method", "formula"))
+        model = dict(model)
+    if set(cls.sweep_axes()) & set(values):
+        derived = cls.apply_sweep_axes(dict(scenario.parameters), dict(values), model is not None)
+        if derived:
+            scenario = scenario.replace(**derived)
     cfl = values.get("cfl", base.get("cfl"))
     if cfl is not None:
         import hjreach

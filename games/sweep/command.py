@@ -75,12 +75,14 @@ def add_sweep_plot(subparsers):
                               description="Redraw the plots of the sweep in DIR (its spec's [[plots]]) "
                                           "from DIR/summary.parquet or summary.csv.")
     p.add_argument("dir", metavar="DIR", help="a sweep's output folder")
+    p.add_argument("--compare", metavar="OTHER",
+                   help="another sweep's output folder, drawn on the plots that compare (their compare = ...)")
     p.set_defaults(func=_cmd_sweep_plot)
 
 
 def _cmd_sweep_plot(args) -> int:
     from .plots import make_plots
 
-    for path in make_plots(args.dir):
+    for path in make_plots(args.dir, compare=args.compare):
         print(path)
     return 0

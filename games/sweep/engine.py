@@ -230,11 +230,11 @@ def run_sweep(spec, out_dir, *, workers: int = None, scheduler: str = None, clie
             futures[fut] = c
         limit_futs = []
         if spec.limit is not None:
-            from .limits import limit_values, run_limit
+            from .limits import limit_jobs, run_limit
 
-            for v in limit_values(spec):
-                limit_futs.append(client.submit(run_limit, spec.base, spec.limit, v, threads,
-                                                key=f"hjreach-limit-{v}-{token}", pure=False))
+            for kind, v, values in limit_jobs(spec):
+                limit_futs.append(client.submit(run_limit, spec.base, spec.limit, spec.measures, kind, v, values,
+                                                threads, key=f"hjreach-limit-{kind}-{v}-{token}", pure=False))
         for fut in distributed.as_completed(list(futures)):
             c = futures.pop(fut)
             if fut.status == "finished":

@@ -1,128 +1,96 @@
-"""The kinematic limit of the two-cars game as friction grows: a pursuer that turns at will.
+"""Reference limits next to a sweep's cases (a spec's ``[limit]`` table), and ``limits.csv``.
 
-The equivalent kinematic pursuer of the dissertation's (6.6) has turning radius
-``R = M v sqrt(v^2 + eta_opt^2) / max F3``; ``max F3`` grows in proportion to the friction
-coefficient, so ``R -> 0`` and the turn-rate bound ``v / R -> infinity`` as friction grows.  In
-that limit the pursuer moves at speed ``v1`` in any direction it likes (simple motion) while
-the evader is still a car (speed ``v2``, turn bound ``w2_max``).  The game then needs only two
-states: the pursuer's position ``q`` relative to the evader in the evader's frame,
+A game offers reference solutions to sweeps through :meth:`games.base.Game.sweep_limits` (name ->
+:class:`games.base.SweepLimit`); the two-cars game, for example, offers where its friction-atlas
+volumes go as friction grows (:mod:`games.two_cars_limits`).  A spec asks for them with::
 
-    qdot_x = v1 a_x - v2 + w2 u q_y,      qdot_y = v1 a_y - w2 u q_x,
+    [limit]
+    kind = ["torque-limited", "holonomic-pursuer"]   # one name or a list
+    by = "speed_mps"                                 # one limit per value of this axis
 
-with ``|a| <= 1`` (the pursuer, minimising) and ``|u| <= 1`` (the evader, maximising), capture
-at ``|q| <= l``.  For each relative heading ``psi`` the pursuer-frame slice ``(x, y)`` of the
-three-state two-cars set is this set rotated (and reflected through the origin), so the
-three-state tube's volume in the limit is ``2 pi`` times this tube's area: the value the
-friction atlas' volumes tend to.  With ``v1 > v2`` the limit tube grows without bound (the
-pursuer runs everything down): its area then depends on the horizon and the domain, and its row
-says it touches the domain edge.
-
-:func:`run_limit` solves it with :class:`hjreach.control_affine.ControlAffineDynamics` (an
-implementation independent of :mod:`games.two_cars`) for one pursuer speed.
+Each limit is solved once per distinct value of ``by`` (default ``speed_mps``), on the scenario
+of the sweep's first case with that value (:func:`limit_jobs`): the same grid, horizon and
+scheme as those cases, so that a case and its limit are compared like with like.  The rows go
+to ``DIR/limits.csv`` (``kind``, the ``by`` value, ``volume``, ...); :mod:`games.sweep.plots`
+draws them as reference lines.  This module knows no game.
 """
 from __future__ import annotations
 
-import math
+from hjreach.errors import InputError
 
-import numpy as np
-from numba import njit
-
-from hjreach.control_affine import ControlAffineDynamics, ball_inputs, box_inputs
-
-__all__ = ["HolonomicPursuer", "run_limit", "limit_values", "write_limits", "read_limits", "LIMITS_CSV"]
+__all__ = ["limit_kinds", "check_limit", "limit_jobs", "run_limit", "write_limits", "read_limits", "LIMITS_CSV"]
 
 LIMITS_CSV = "limits.csv"
+_KEYS = ("kind", "by")
 
 
-@njit(cache=True)
-def _drift(x, prm):
-    return (-prm[1], 0.0)
+def limit_kinds(cfg) -> list:
+    """The kinds a ``[limit]`` table names (a string or a list of strings)."""
+    kind = cfg.get("kind")
+    kinds = [kind] if isinstance(kind, str) else list(kind) if isinstance(kind, list) else []
+    return kinds
 
 
-@njit(cache=True)
-def _pursuer(x, prm):
-    return ((prm[0], 0.0), (0.0, prm[0]))
+def check_limit(game: str, cfg, where: str) -> dict:
+    """``cfg`` checked against what ``game`` offers (:class:`InputError` naming the entry)."""
+    from ..base import get_game
+
+    offered = get_game(game).sweep_limits()
+    if not isinstance(cfg, dict):
+        raise InputError(f"{where}: [limit] must be a table")
+    kinds = limit_kinds(cfg)
+    if not kinds or not all(isinstance(k, str) for k in kinds):
+        raise InputError(f"{where}: [limit] needs kind = a name or a list of names; game {game} offers "
+                         f"{', '.join(offered) or 'none'}")
+    bad = [k for k in kinds if k not in offered]
+    if bad:
+        raise InputError(f"{where}: [limit] kind {', '.join(map(repr, bad))} is not offered by game {game} "
+                         f"(it offers {', '.join(offered) or 'none'})")
+    keys = set(_KEYS).union(*(offered[k].keys for k in kinds))
+    unknown = sorted(set(cfg) - keys)
+    if unknown:
+        raise InputError(f"{where}: [limit]: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(keys))}")
+    return dict(cfg)
 
 
-@njit(cache=True)
-def _evader(x, prm):
-    return ((prm[2] * x[1],), (-prm[2] * x[0],))
-
-
-class HolonomicPursuer(ControlAffineDynamics):
-    """Simple-motion pursuer (speed ``v1``, any heading) against a car evader (``v2``,
-    ``|w2| <= w2_max``), in the evader's frame; states ``(x, y)`` (m)."""
-
-    state_names = ("x", "y")
-    drift = _drift
-    pursuer_matrix = _pursuer
-    evader_matrix = _evader
-    name = "holonomic-pursuer"
-
-    def __init__(self, v1: float, v2: float, w2_max: float, l: float):
-        for key, value in (("v1", v1), ("v2", v2), ("w2_max", w2_max), ("l", l)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{key} must be a finite number > 0, got {value!r}")
-        self.l = float(l)
-        super().__init__([v1, v2, w2_max], ball_inputs(1.0, 2), box_inputs([-1.0], [1.0]))
-
-    def parameters(self):
-        return {"v1": float(self.params[0]), "v2": float(self.params[1]), "w2_max": float(self.params[2]),
-                "l": self.l}
-
-
-def limit_values(spec) -> list:
-    """The distinct values of the limit's ``by`` axis (default ``speed_mps``) in the sweep."""
+def limit_jobs(spec) -> list:
+    """``(kind, value, case values)`` for every limit of the spec: each kind once per distinct
+    value of its ``by`` axis, with the axis values of the first case that has it."""
     by = spec.limit.get("by", "speed_mps")
-    if spec.combine == "product":
-        vals = spec.axes.get(by)
-    else:
-        vals = [c[by] for c in spec.cases if by in c]
-    if not vals:
-        pursuer = spec.base.get("pursuer") or {}
-        vals = [pursuer.get(by, spec.base["scenario"]["parameters"].get("v1"))]
-    return sorted(set(float(v) for v in vals))
+    first = {}
+    for case in spec.expand():
+        v = case.values.get(by)
+        if v is None:
+            pursuer = spec.base.get("pursuer") or {}
+            v = pursuer.get(by, spec.base["scenario"]["parameters"].get(by))
+        if v is not None:
+            first.setdefault(float(v), dict(case.values))
+    return [(kind, v, first[v]) for kind in limit_kinds(spec.limit) for v in sorted(first)]
 
 
-def run_limit(base: dict, cfg: dict, speed: float, threads: int = 1) -> dict:
-    """Solve the limit game for pursuer speed ``speed`` with the base's evader, capture radius
-    and horizon; returns a row (``speed_mps``, ``area``, ``volume = 2 pi area``, ...)."""
-    import hjreach
-
-    from hjreach.measures import subcell_volume
+def run_limit(base: dict, cfg: dict, measures: dict, kind: str, value: float, values: dict, threads: int = 1) -> dict:
+    """Solve limit ``kind`` for ``value`` of the ``by`` axis on the scenario of the case with
+    axis ``values`` (on a worker); returns its row."""
+    from ..base import get_game
+    from . import adapter
     from .task import set_threads
 
     set_threads(threads)
-    sc = base["scenario"]
-    p = sc["parameters"]
-    v2 = float(p["v2"])
-    w2 = float(p["w2_max"]) if "w2_max" in p else v2 / float(p["R2"])
-    l = float(p["l"])
-    hw = float(cfg.get("half_width", max(abs(sc["lo"][0]), abs(sc["hi"][0]), abs(sc["lo"][1]), abs(sc["hi"][1]))))
-    n = int(cfg.get("shape", 201))
-    dyn = HolonomicPursuer(float(speed), v2, w2, l)
-    grid = hjreach.Grid((-hw, -hw), (hw, hw), (n, n), (False, False))
-    T = float(sc["horizon"])
-    res = hjreach.solve(grid, dyn, hjreach.targets.ball(grid, (0.0, 0.0), l), T, hitting_time=True,
-                        settings=hjreach.SolverSettings(scheme=sc["scheme"], time_integrator=sc["time_integrator"]),
-                        metadata={"game": "holonomic-pursuer", "parameters": dyn.parameters()})
-    area = subcell_volume(grid, res.value)
-    hit = res.hit_time[np.isfinite(res.hit_time)]
-    n_end = hit.size
-    n_from = int(np.count_nonzero(hit <= 0.75 * T))
-    touch = res.boundary_touch()
-    return {"speed_mps": float(speed), "v1": float(speed), "v2": v2, "w2_max": w2, "l": l, "area": area,
-            "volume": 2.0 * math.pi * area, "growth_last": n_end / n_from - 1.0 if n_from else math.inf,
-            "boundary_touch": ";".join(f"axis {a} {s}" for a, s in touch), "horizon": T,
-            "shape": f"{n}x{n}", "half_width": hw, "solve_s": res.metadata["wall_time_s"], "status": "ok"}
+    scenario, _, _ = adapter.build_case(base, values)
+    limit = get_game(scenario.game).sweep_limits()[kind]
+    row = limit.run(scenario, cfg, measures, float(value), threads)
+    by = cfg.get("by", "speed_mps")
+    return {"kind": kind, by: float(value), "meaning": limit.meaning, **row}
 
 
 def write_limits(out_dir, rows):
-    from .table import _csv_text, column_order
-    from hjreach import atomic_write
     from pathlib import Path
 
-    rows = sorted(rows, key=lambda r: r.get("speed_mps", 0.0))
+    from hjreach import atomic_write
+
+    from .table import _csv_text, column_order
+
+    rows = sorted(rows, key=lambda r: (str(r.get("kind", "")), r.get("speed_mps", 0.0)))
     text = _csv_text(rows, column_order(rows)).encode()
     return atomic_write(Path(out_dir) / LIMITS_CSV, lambda fh: fh.write(text), suffix=".csv.tmp")
 

@@ -1,13 +1,14 @@
 """Figures of a sweep: a measure against one axis per value of another, and 2-D phase maps.
 
 * :func:`plot_lines`: ``y`` (a measure such as ``volume``) against axis ``x``, one line per
-  value of axis ``lines``; optionally a horizontal reference per line from ``limits.csv`` (the
-  friction atlas' kinematic limit, :mod:`games.sweep.limits`).  Points whose set touched the
-  domain edge are drawn hollow (their measure is clipped by the domain).
+  value of axis ``lines``; optionally a horizontal reference per line and limit kind from
+  ``limits.csv`` (:mod:`games.sweep.limits`), and the same lines of another sweep (``compare``:
+  its output folder, relative to this one; ``compare_y`` its measure, ``compare_label`` its
+  name), e.g. the slip-aware atlas over the kinematic-equivalent one.  Points whose set touched
+  the domain edge are drawn hollow (their measure is clipped by the domain).
 * :func:`plot_phase`: the cases over two axes (``x``, ``y``) coloured by a boolean measure
-  (``flag``, e.g. ``whole_plane``), with an analytic curve over them (``curve = "6.2"``: the
-  threshold ``l/R = sqrt(1 - g^2) + g asin(g) - 1`` of the dissertation's (6.2)); a case that
-  disagrees with the curve is ringed.
+  (``flag``), with an analytic curve over them (``curve``: a name the game offers through
+  :meth:`games.base.Game.sweep_curves`); a case that disagrees with the curve is ringed.
 * :func:`make_plots` draws the spec's ``[[plots]]`` (or, when it has none, a sensible default)
   from ``DIR/summary.*`` into ``DIR/<name>.png``; ``hjreach sweep-plot DIR`` calls it.
 """
@@ -21,16 +22,19 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_lines", "plot_phase", "make_plots", "CURVES"]
+__all__ = ["plot_lines", "plot_phase", "make_plots", "curve_disagreements", "game_curve"]
+
+_LIMIT_STYLES = ("--", ":", "-.")
 
 
-def _threshold_62(g):
-    g = np.asarray(g, dtype=float)
-    return np.sqrt(1.0 - g ** 2) + g * np.arcsin(g) - 1.0
+def game_curve(game: str, name: str):
+    """``(label, f)`` of the analytic curve ``name`` offered by ``game``."""
+    from ..base import get_game
 
-
-#: Analytic curves a phase map can draw: name -> (label, function of x giving y).
-CURVES = {"6.2": ("(6.2): l/R = sqrt(1-g^2) + g asin(g) - 1", _threshold_62)}
+    curves = get_game(game).sweep_curves()
+    if name not in curves:
+        raise InputError(f"game {game} offers no curve {name!r} (it offers {', '.join(curves) or 'none'})")
+    return curves[name]
 
 
 def _num(v):
@@ -50,8 +54,14 @@ def _figure():
     return plt
 
 
-def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=None, title=None):
-    """Measure ``y`` against axis ``x``, one line per value of ``lines``; returns the path."""
+def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=None, title=None, label=None,
+               compare=None, compare_y=None, compare_label="compared sweep"):
+    """Measure ``y`` against axis ``x``, one line per value of ``lines``; returns the path.
+
+    ``limits``: rows of ``limits.csv`` (a dashed/dotted line per kind and line value);
+    ``compare``: rows of another sweep, drawn with the same colours as thinner lines with
+    crosses (its measure ``compare_y``, default ``y``).
+    """
     from hjreach import atomic_write
 
     plt = _figure()
@@ -73,16 +83,28 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
         clipped = np.array([bool(r.get("boundary_touch")) for r in rs])
         c = colors[i % len(colors)]
         lab = f"{lines} = {key:g}" if lines and isinstance(key, (int, float)) else (f"{lines} = {key}" if lines else y)
+        if label:
+            lab = f"{label}, {lab}"
         ax.plot(xs, ys, "-", color=c, label=lab)
         ax.plot(xs[~clipped], ys[~clipped], "o", color=c)
         if clipped.any():
             ax.plot(xs[clipped], ys[clipped], "o", mfc="white", color=c)
+        kinds = sorted({str(lim.get("kind") or "limit") for lim in limits or []})
         for lim in limits or []:
             if lines and _num(lim.get(lines)) == _num(key) and math.isfinite(_num(lim.get(y))):
+                kind = str(lim.get("kind") or "limit")
                 touched = bool(lim.get("boundary_touch"))
                 note = " (clipped by the domain)" if touched else ""
-                ax.axhline(_num(lim.get(y)), color=c, ls="--", lw=1.2,
-                           label=f"kinematic limit, {lines} = {key:g}{note}")
+                ax.axhline(_num(lim.get(y)), color=c, ls=_LIMIT_STYLES[kinds.index(kind) % len(_LIMIT_STYLES)],
+                           lw=1.2, label=f"limit: {kind}, {lines} = {key:g}{note}")
+        other = [r for r in compare or [] if r.get("status") == "ok" and (not lines or _num(r.get(lines)) == _num(key))
+                 and math.isfinite(_num(r.get(compare_y or y)))]
+        if other:
+            other.sort(key=lambda r: _num(r.get(x)))
+            ox = np.array([_num(r.get(x)) for r in other])
+            oy = np.array([_num(r.get(compare_y or y)) for r in other])
+            ax.plot(ox, oy, "-", color=c, lw=0.8, alpha=0.7, marker="x",
+                    label=f"{compare_label}, {lines} = {key:g}" if lines else compare_label)
     if any(bool(r.get("boundary_touch")) for r in ok):
         ax.plot([], [], "o", mfc="white", color="gray", label="set touches the domain edge")
     ax.set_xlabel(x)
@@ -103,7 +125,8 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
 
 
 def plot_phase(rows, path, *, x, y, flag, curve=None, title=None):
-    """Cases over axes ``x`` and ``y`` coloured by the boolean ``flag``; returns the path."""
+    """Cases over axes ``x`` and ``y`` coloured by the boolean ``flag``, with ``curve`` (a
+    ``(label, f)`` pair, :func:`game_curve`) drawn over them; returns the path."""
     from hjreach import atomic_write
 
     plt = _figure()
@@ -117,14 +140,14 @@ def plot_phase(rows, path, *, x, y, flag, curve=None, title=None):
     ax.scatter(xs[fl], ys[fl], marker="s", s=60, c="tab:red", label=f"{flag}: yes")
     ax.scatter(xs[~fl], ys[~fl], marker="s", s=60, c="tab:blue", label=f"{flag}: no (bounded)")
     if curve:
-        label, fn = CURVES[curve]
+        label, fn = curve
         gx = np.linspace(np.nanmin(xs), np.nanmax(xs), 200)
         ax.plot(gx, fn(gx), "k-", lw=1.5, label=label)
         pred = ys > fn(xs)
         bad = pred != fl
         if bad.any():
             ax.scatter(xs[bad], ys[bad], s=160, facecolors="none", edgecolors="k", lw=1.2,
-                       label=f"disagrees with {curve} ({int(bad.sum())})")
+                       label=f"disagrees with the curve ({int(bad.sum())})")
     ax.set_xlabel(x)
     ax.set_ylabel(y)
     ax.grid(True, alpha=0.3)
@@ -149,8 +172,11 @@ def _default_plots(spec, rows):
     return [p]
 
 
-def make_plots(out_dir) -> list:
-    """Draw the plots of the sweep in ``out_dir`` (its spec's ``[[plots]]``); returns the paths."""
+def make_plots(out_dir, compare=None) -> list:
+    """Draw the plots of the sweep in ``out_dir`` (its spec's ``[[plots]]``); returns the paths.
+
+    ``compare``: another sweep's output folder for the plots that compare (instead of their
+    ``compare`` entry); its limits are drawn when this sweep has none."""
     from .limits import read_limits
     from .table import read_summary
 
@@ -162,22 +188,34 @@ def make_plots(out_dir) -> list:
     rows = read_summary(out)
     limits = read_limits(out)
     plots = spec.get("plots") or _default_plots(spec, rows)
+    game = spec["base"]["scenario"]["game"]
     paths = []
     for p in plots:
         name = p.get("file") or (f"{p['kind']}-{p.get('y') or p.get('flag')}-vs-{p['x']}")
         title = p.get("title") or f"{spec.get('name', 'sweep')}: {spec.get('description', '')}"[:90]
         if p["kind"] == "lines":
+            other, lims = None, limits
+            folder = Path(compare) if compare is not None else (out / p["compare"] if p.get("compare") else None)
+            if compare is not None and not (folder / "sweep.json").is_file():
+                raise InputError(f"the sweep to compare with, {str(folder)!r}, holds no sweep (sweep.json)")
+            if folder is not None and (folder / "sweep.json").is_file():   # a spec's compare may not be run yet
+                other = read_summary(folder)
+                lims = limits or read_limits(folder)
             paths.append(plot_lines(rows, out / f"{name}.png", x=p["x"], y=p["y"], lines=p.get("lines"),
                                     logx=p.get("logx", False), logy=p.get("logy", False),
-                                    limits=limits if p.get("limit") else None, title=title))
+                                    limits=lims if p.get("limit") else None, title=title, label=p.get("label"),
+                                    compare=other, compare_y=p.get("compare_y"),
+                                    compare_label=p.get("compare_label", "compared sweep")))
         else:
+            curve = game_curve(game, p["curve"]) if p.get("curve") else None
             paths.append(plot_phase(rows, out / f"{name}.png", x=p["x"], y=p["y"], flag=p["flag"],
-                                    curve=p.get("curve"), title=title))
+                                    curve=curve, title=title))
     return paths
 
 
-def curve_disagreements(rows, *, x, y, flag, curve="6.2") -> dict:
-    """Where a phase map's computed ``flag`` disagrees with the analytic ``curve``.
+def curve_disagreements(rows, *, x, y, flag, curve, game=None) -> dict:
+    """Where a phase map's computed ``flag`` disagrees with the analytic ``curve`` (a
+    ``(label, f)`` pair, or a curve name offered by ``game``).
 
     The phase-map cell is the spacing of the distinct ``x`` and ``y`` values (the median
     step).  Each disagreeing case is reported with its distance to the curve in cells
@@ -191,7 +229,7 @@ def curve_disagreements(rows, *, x, y, flag, curve="6.2") -> dict:
         ``flag``, ``predicted``, ``cells``), ``cell`` (the two spacings) and
         ``beyond_one_cell`` (how many disagree farther than one cell).
     """
-    _, fn = CURVES[curve]
+    _, fn = game_curve(game, curve) if isinstance(curve, str) else curve
     ok = [r for r in rows if r.get("status") == "ok" and r.get(flag) is not None]
     xs = np.array([_num(r.get(x)) for r in ok])
     ys = np.array([_num(r.get(y)) for r in ok])

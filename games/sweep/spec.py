@@ -22,6 +22,13 @@ A sweep is written in TOML::
     g = {linspace = [0.2, 0.95, 12]}   #   {linspace = [a, b, n]}, {logspace = [a, b, n]}
     l_over_R = [0.05, 0.1, 0.2]        #   (logspace: a and b are the end values, not exponents)
 
+    # [[axes.pursuer]]             # a linked axis: a list of tables, each setting several axes
+    # speed_mps = 1.0              #   together (here a domain per pursuer speed); it combines
+    # half_width = 3.0             #   with the other axes like one axis
+    # [[axes.pursuer]]
+    # speed_mps = 3.0
+    # half_width = 9.0
+
     # [[cases]]                    # with combine = "list": one table of axis values per case
     # g = 0.5
     # l_over_R = 0.1
@@ -78,8 +85,8 @@ MEASURE_DEFAULTS = dict(subdivisions=4, growth_interval_s=None, growth_tol=0.02,
                         validate=0, directions={})
 RUN_DEFAULTS = dict(threads_per_worker=1, retries=1)
 _TOP_KEYS = {"name", "description", "combine", "base", "axes", "cases", "measures", "run", "plots", "limit"}
-_PLOT_KEYS = {"kind", "x", "y", "lines", "logx", "logy", "flag", "curve", "limit", "title", "file"}
-_LIMIT_KEYS = {"kind", "by", "shape", "half_width"}
+_PLOT_KEYS = {"kind", "x", "y", "lines", "logx", "logy", "flag", "curve", "limit", "title", "file", "compare",
+              "compare_y", "compare_label", "label"}
 
 
 @dataclass(frozen=True)
@@ -130,7 +137,15 @@ class SweepSpec:
         if self.combine == "product":
             names = list(self.axes)
             combos = itertools.product(*(self.axes[n] for n in names)) if names else [()]
-            values = [dict(zip(names, combo)) for combo in combos]
+            values = []
+            for combo in combos:
+                v = {}
+                for n, x in zip(names, combo):
+                    if isinstance(x, dict):      # a member of a linked axis sets several axes
+                        v.update(x)
+                    else:
+                        v[n] = x
+                values.append(v)
         else:
             values = [dict(c) for c in self.cases]
         out = []
@@ -169,10 +184,19 @@ def case_hash(spec: SweepSpec, values: dict) -> str:
     return hashlib.sha256(_canonical(payload).encode()).hexdigest()
 
 
-def _axis_values(name, spec, where):
+def _axis_values(name, spec, where, allowed=None):
     if isinstance(spec, list):
         if not spec:
             raise InputError(f"{where}: axis {name} has no values")
+        if any(isinstance(v, dict) for v in spec):      # a linked axis: tables of axis values
+            if not all(isinstance(v, dict) and v for v in spec):
+                raise InputError(f"{where}: linked axis {name} must be a list of non-empty tables of axis values")
+            for i, member in enumerate(spec):
+                bad = sorted(set(member) - set(allowed or ()))
+                if bad:
+                    raise InputError(f"{where}: linked axis {name}[{i}]: unknown axis {', '.join(bad)}; allowed: "
+                                     f"{', '.join(allowed or ())}")
+            return [{k: _plain(x) for k, x in member.items()} for member in spec]
         return [_plain(v) for v in spec]
     if isinstance(spec, dict):
         kinds = sorted(set(spec) & {"linspace", "logspace", "values"})
@@ -228,9 +252,10 @@ def spec_from_dict(data: dict, where: str = "sweep", folder: Path = None) -> Swe
         raise InputError(f"{where}: [axes] must be a table")
     axes = {}
     for name, vals in axes_in.items():
-        if name not in allowed:
+        linked = isinstance(vals, list) and any(isinstance(v, dict) for v in vals)
+        if name not in allowed and not linked:
             raise InputError(f"{where}: unknown axis {name!r} for game {game}; allowed: {', '.join(allowed)}")
-        axes[name] = _axis_values(name, vals, where)
+        axes[name] = _axis_values(name, vals, where, allowed)
     cases = data.get("cases", [])
     if combine == "list":
         if axes:
@@ -294,12 +319,18 @@ def spec_from_dict(data: dict, where: str = "sweep", folder: Path = None) -> Swe
         if bad or p.get("kind") not in ("lines", "phase"):
             raise InputError(f"{where}: plots[{i}] needs kind = 'lines' or 'phase' and only the keys "
                              f"{', '.join(sorted(_PLOT_KEYS))}; got {p!r}")
+        if p.get("curve") is not None:
+            from ..base import get_game
+
+            curves = get_game(game).sweep_curves()
+            if p["curve"] not in curves:
+                raise InputError(f"{where}: plots[{i}]: curve {p['curve']!r} is not offered by game {game} "
+                                 f"(it offers {', '.join(curves) or 'none'})")
     limit = data.get("limit")
     if limit is not None:
-        bad = sorted(set(limit) - _LIMIT_KEYS)
-        if bad or limit.get("kind") != "holonomic-pursuer" or game != "two-cars":
-            raise InputError(f"{where}: [limit] supports kind = 'holonomic-pursuer' for two-cars sweeps with the "
-                             f"keys {', '.join(sorted(_LIMIT_KEYS))}; got {limit!r}")
+        from .limits import check_limit
+
+        limit = check_limit(game, limit, where)
     name = data.get("name", "sweep")
     return SweepSpec(name=str(name), base=base, axes=axes, cases=tuple(cases), combine=combine,
                      description=str(data.get("description", "")), measures=measures, run=run,

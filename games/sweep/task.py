@@ -12,17 +12,19 @@ installed.  It
    the sweep's ``measures.boundary`` is ``"record"``;
 4. measures the set: sub-cell volume (:func:`hjreach.measures.subcell_volume`) and node count,
    the growth over the last interval and the converged time (both from the hitting times),
-   the reach along named directions (:func:`hjreach.measures.reach_along`), for the Homicidal
-   Chauffeur the computed ``whole_plane`` flag next to the (6.2) prediction, and optionally
-   the closed-loop validation rates (:func:`games.validate.validate_result`);
+   the reach along named directions (:func:`hjreach.measures.reach_along`), the game's own
+   columns (:meth:`games.base.Game.sweep_measures`, e.g. a computed flag next to an analytic
+   criterion), and optionally the closed-loop validation rates
+   (:func:`games.validate.validate_result`);
 5. writes ``cases/<case-id>/result.npz`` and then ``cases/<case-id>/row.json`` (each atomically:
    temporary name, then rename), and returns the row.
 
 Measures from the hitting times: with ``N(t)`` the number of nodes reached by time-to-go
 ``t`` (hitting time ``<= t``), the growth over the last interval ``d`` is
 ``N(T) / N(T - d) - 1`` and the converged time is the smallest ``t`` with
-``N(T) - N(t) <= growth_tol N(T)``.  A Homicidal Chauffeur case is ``whole_plane`` when its set
-touches the domain edge or its growth over the last interval exceeds ``growth_tol``.
+``N(T) - N(t) <= growth_tol N(T)``.  A set touching the end of one of the game's
+:attr:`~games.base.Game.full_range_axes` (an axis spanning every admissible value) is not clipped
+there: such touches are left out of ``boundary_touch``.
 """
 from __future__ import annotations
 
@@ -135,20 +137,13 @@ def run_case(base: dict, measures: dict, case: dict, out_dir: str, threads: int 
     interval = measures.get("growth_interval_s") or 0.25 * T
     tol = float(measures["growth_tol"])
     growth, converged = _volume_curve_measures(np.asarray(result.hit_time), grid.cell_volume, T, interval, tol)
-    touches = meta["boundary_touch"]
+    full_range = set(getattr(dyn, "full_range_axes", ()))
+    touches = [t for t in meta["boundary_touch"] if t["name"] not in full_range]
     row = {"case_id": case["case_id"], "hash": case["hash"], "index": case["index"], **case["values"]}
     for k, v in dyn.parameters().items():
         row.setdefault(k, v)
         if k in case["values"] and v != case["values"][k]:
             row[k] = v
-    if scenario.game == "homicidal-chauffeur":
-        from ..homicidal_chauffeur import capture_margin
-
-        g = dyn.v2 / dyn.v1
-        row.update(g=g, l_over_R=dyn.l / dyn.R, R=dyn.R)
-    if scenario.game == "two-cars":
-        row.update(R1=dyn.v1 / dyn.w1_max if dyn.w1_max > 0 else math.inf,
-                   R2=dyn.v2 / dyn.w2_max if dyn.w2_max > 0 else math.inf)
     if model is not None:
         row.update(speed_mps=model["speed_mps"], friction=model["friction"], pursuer_radius_m=model["radius_m"])
     row.update(shape="x".join(str(n) for n in grid.shape), horizon=T, mode=scenario.mode,
@@ -158,11 +153,9 @@ def run_case(base: dict, measures: dict, case: dict, out_dir: str, threads: int 
                boundary_touch=";".join(f"{t['name']} {t['side']}" for t in touches), steps=meta["steps"])
     for name, d in (measures.get("directions") or {}).items():
         row[f"reach_{name}"] = reach_along(grid, V, d)
-    if scenario.game == "homicidal-chauffeur":
-        margin = capture_margin(row["g"], row["l_over_R"])
-        whole = bool(touches) or growth > tol
-        row.update(margin_6_2=margin, criterion_6_2=bool(margin > 0), whole_plane=whole,
-                   agrees_6_2=bool(whole == (margin > 0)))
+    if hasattr(dyn, "sweep_measures"):
+        row.update(dyn.sweep_measures(result, {"growth_last": growth, "growth_tol": tol, "boundary_touch": touches,
+                                               "volume": row["volume"]}))
     n_val = int(measures.get("validate") or 0)
     if n_val > 0:
         from ..validate import validate_result
