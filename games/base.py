@@ -92,8 +92,8 @@ Parameter sweeps (:mod:`games.sweep`): hooks with defaults that do nothing, so a
 them sweeps its own parameters and the generic measures only.
 
 ``sweep_axes() -> dict`` (class method)
-    Derived axes a sweep may vary besides the parameters: name -> meaning (the Homicidal
-    Chauffeur's speed ratio ``g`` and ``l_over_R``).  Default ``{}``.
+    Derived axes a sweep may vary besides the parameters: name -> meaning (e.g. a speed
+    ratio ``g = v2 / v1``).  Default ``{}``.
 ``apply_sweep_axes(parameters, values, substituted) -> dict`` (class method)
     The parameter overrides for one case's derived-axis ``values`` (only names of
     :meth:`sweep_axes`), given the case's other ``parameters`` (after a substituted pursuer,
@@ -101,7 +101,7 @@ them sweeps its own parameters and the generic measures only.
     impossible values with an :class:`hjreach.InputError` naming the axis.  Default: none.
 ``sweep_measures(result, summary) -> dict``
     Extra summary columns of one solved case (the game's own facts and criteria, e.g. the
-    Homicidal Chauffeur's ``whole_plane`` flag next to (6.2)); ``summary`` holds the generic
+    ``whole_plane`` flag next to an analytic criterion); ``summary`` holds the generic
     measures (``growth_last``, ``growth_tol``, ``boundary_touch``: the list of touched edges
     that are not :attr:`full_range_axes`).  Default ``{}``.
 ``sweep_curves() -> dict`` (class method)

@@ -45,7 +45,7 @@ they play on ``V(., T - t)``, the feedback that keeps an inside state in the shr
 until capture and an outside state out of it up to the horizon; otherwise on the final
 value ``V(., T)``, which for a converged tube (the usual case for the dissertation's games) is the
 stationary value of the infinite-horizon game.  For a tube that has not converged (e.g. a
-Homicidal Chauffeur game whose capture region is the whole plane) store the times.
+game whose capture region is the whole plane) store the times.
 Commands are held over each simulation step ``dt`` (zero-order hold) and capture is
 detected along each step's chord, so capture instants are exact to ``O(v w dt^2)``.
 

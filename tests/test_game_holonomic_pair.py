@@ -101,6 +101,39 @@ class HolonomicPair(Game):
     def command_from_control(self, role, u, pursuer_pose, evader_pose):
         return float(np.asarray(u).ravel()[0])              # a world heading
 
+    # sweep hooks (games.sweep): a derived axis, a measure, a phase-map curve and a limit
+    @classmethod
+    def sweep_axes(cls):
+        return {"ratio": "evader speed over pursuer speed (sets ve = ratio vp)"}
+
+    @classmethod
+    def apply_sweep_axes(cls, parameters, values, substituted=False):
+        ratio = values["ratio"]
+        if not 0.0 < ratio < 1.0:
+            raise hjreach.InputError(f"ratio must be in (0, 1), got {ratio!r}")
+        return {"ve": ratio * parameters["vp"]}
+
+    def sweep_measures(self, result, summary):
+        exact = self.l + (self.vp - self.ve) * result.metadata["horizon"]
+        return {"exact_radius": exact, "caught_everywhere": bool(summary["boundary_touch"])}
+
+    @classmethod
+    def sweep_curves(cls):
+        return {"radius": ("l + (vp - ve) T at vp = 1 m/s, T = 1 s", lambda ratio: 0.3 + (1.0 - np.asarray(ratio)))}
+
+    @classmethod
+    def sweep_limits(cls):
+        from games.base import SweepLimit
+
+        return {"exact": SweepLimit("the exact disc", exact_disc_limit)}
+
+
+def exact_disc_limit(scenario, cfg, measures, value, threads=1):
+    """The sweep limit of this game: the exact tube's area for the case's parameters."""
+    game = scenario.dynamics
+    radius = game.l + (game.vp - game.ve) * scenario.horizon
+    return {"volume": math.pi * radius ** 2, "status": "ok"}
+
 
 RADIUS_AT_1S = 0.3 + (1.0 - 0.5) * 1.0
 
@@ -166,3 +199,39 @@ def test_cli_options_and_scenario_files_come_from_the_parameters(tmp_path, capsy
     toml.write_text('game = "holonomic-pair"\n[parameters]\nR1 = 1.0\n')
     assert main(["solve", "--scenario", str(toml), "--out", str(out)]) == 2
     assert "R1" in capsys.readouterr().err
+
+
+def test_a_sweep_uses_the_games_own_hooks(tmp_path):
+    """games.sweep knows no game: the axis ``ratio``, the columns, the curve and the limit all
+    come from the hooks above."""
+    import distributed
+
+    from games.sweep import run_sweep, spec_from_dict
+    from games.sweep.adapter import axis_names
+
+    assert "ratio" in axis_names("holonomic-pair")
+    spec = spec_from_dict({
+        "name": "pair", "base": {"preset": "holonomic-pair-1s", "grid": {"shape": 31}},
+        "axes": {"ratio": [0.2, 0.6]}, "measures": {"boundary": "record"},
+        "limit": {"kind": "exact", "by": "ratio"},
+        "plots": [{"kind": "phase", "x": "ratio", "y": "exact_radius", "flag": "caught_everywhere",
+                   "curve": "radius"}]})
+    with pytest.raises(hjreach.InputError, match="curve 'nope'"):
+        spec_from_dict({"base": {"preset": "holonomic-pair-1s"}, "plots": [
+            {"kind": "phase", "x": "ratio", "y": "l", "flag": "f", "curve": "nope"}]})
+    with pytest.raises(hjreach.InputError, match="kind 'torque-limited' is not offered"):
+        spec_from_dict({"base": {"preset": "holonomic-pair-1s"}, "limit": {"kind": "torque-limited"}})
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0") as client:
+        outcome = run_sweep(spec, tmp_path / "pair", client=client, progress=False)
+    rows = sorted(outcome.rows, key=lambda r: r["ratio"])
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for r in rows:
+        assert r["ve"] == pytest.approx(r["ratio"] * 1.0)                      # apply_sweep_axes
+        assert r["exact_radius"] == pytest.approx(0.3 + (1.0 - r["ve"]) * 1.0)  # sweep_measures
+        assert r["caught_everywhere"] is False
+        # the computed tube against the exact disc (sub-cell volume, 31^2 grid on [-2, 2]^2)
+        assert r["volume"] == pytest.approx(math.pi * r["exact_radius"] ** 2, rel=0.03)
+    limits = {lim["ratio"]: lim for lim in outcome.limits}                      # sweep_limits
+    assert limits[0.2]["kind"] == "exact" and limits[0.2]["volume"] == pytest.approx(math.pi * 1.1 ** 2)
+    assert (tmp_path / "pair" / "limits.csv").is_file()
+    assert (tmp_path / "pair" / "phase-exact_radius-vs-ratio.png").is_file()           # sweep_curves

@@ -1,8 +1,8 @@
 """Reference limits next to a sweep's cases (a spec's ``[limit]`` table), and ``limits.csv``.
 
 A game offers reference solutions to sweeps through :meth:`games.base.Game.sweep_limits` (name ->
-:class:`games.base.SweepLimit`); the two-cars game, for example, offers where its friction-atlas
-volumes go as friction grows (:mod:`games.two_cars_limits`).  A spec asks for them with::
+:class:`games.base.SweepLimit`), for example where a friction atlas' volumes go as friction
+grows.  A spec asks for them with::
 
     [limit]
     kind = ["torque-limited", "holonomic-pursuer"]   # one name or a list
