@@ -27,7 +27,8 @@ with the same sub-cell volume, so that a case and its limit are compared like wi
     reflected.  It is solved on a square grid with the cases' ``x`` spacing that covers the
     rotated case domain, then interpolated onto the cases' three-state grid and measured there
     (``volume``); ``volume_2pi_area`` is ``2 pi`` times its own area, the exact relation
-    without the interpolation.
+    without the interpolation (larger when the limit set reaches beyond the cases' domain:
+    ``boundary_touch`` then names the cases' edges it reaches).
 
     On a grid the three-state game can only approach this limit slowly: the turn bound
     ``v / R`` grows without bound, and with it the Lax-Friedrichs dissipation on the ``psi``
@@ -119,7 +120,12 @@ def holonomic_limit(scenario, cfg, measures, speed, threads=1) -> dict:
     c, s = np.cos(P), np.sin(P)
     qx, qy = -(c * X + s * Y), -(-s * X + c * Y)      # q = -Rot(-psi) (x, y)
     V3 = interp(np.stack([qx.ravel(), qy.ravel()], axis=1)).reshape(grid3.shape)
-    touch = res.boundary_touch()
+    touch = [{"name": f"own {res.metadata.get('state_names', ('x', 'y'))[k]}", "side": side}
+             for k, side in res.boundary_touch()]
+    for k in (0, 1):                        # the limit set reaching the edge of the cases' domain
+        for side, idx in (("lo", 0), ("hi", -1)):
+            if np.any(np.take(V3, idx, axis=k) <= 0.0):
+                touch.append({"name": f"cases' {dyn3.state_names[k]}", "side": side})
     return {"speed_mps": float(speed), "v1": float(speed), "v2": v2, "w2_max": w2, "l": l,
             "volume": subcell_volume(grid3, V3, sub), "volume_2pi_area": 2.0 * math.pi * area,
             "grid": f"{n}x{n} on +-{hw:.3g} m (cases: {'x'.join(str(k) for k in grid3.shape)})",
