@@ -55,10 +55,11 @@ def _figure():
 
 
 def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=None, title=None, label=None,
-               compare=None, compare_y=None, compare_label="compared sweep"):
+               compare=None, compare_y=None, compare_label="compared sweep", limit_y=None):
     """Measure ``y`` against axis ``x``, one line per value of ``lines``; returns the path.
 
-    ``limits``: rows of ``limits.csv`` (a dashed/dotted line per kind and line value);
+    ``limits``: rows of ``limits.csv`` (a dashed/dotted line per kind and line value, at their
+    ``limit_y``, default ``y``);
     ``compare``: rows of another sweep, drawn with the same colours as thinner lines with
     crosses (its measure ``compare_y``, default ``y``).
     """
@@ -91,11 +92,11 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
             ax.plot(xs[clipped], ys[clipped], "o", mfc="white", color=c)
         kinds = sorted({str(lim.get("kind") or "limit") for lim in limits or []})
         for lim in limits or []:
-            if lines and _num(lim.get(lines)) == _num(key) and math.isfinite(_num(lim.get(y))):
+            if lines and _num(lim.get(lines)) == _num(key) and math.isfinite(_num(lim.get(limit_y or y))):
                 kind = str(lim.get("kind") or "limit")
                 touched = bool(lim.get("boundary_touch"))
                 note = " (clipped by the domain)" if touched else ""
-                ax.axhline(_num(lim.get(y)), color=c, ls=_LIMIT_STYLES[kinds.index(kind) % len(_LIMIT_STYLES)],
+                ax.axhline(_num(lim.get(limit_y or y)), color=c, ls=_LIMIT_STYLES[kinds.index(kind) % len(_LIMIT_STYLES)],
                            lw=1.2, label=f"limit: {kind}, {lines} = {key:g}{note}")
         other = [r for r in compare or [] if r.get("status") == "ok" and (not lines or _num(r.get(lines)) == _num(key))
                  and math.isfinite(_num(r.get(compare_y or y)))]
@@ -194,18 +195,19 @@ def make_plots(out_dir, compare=None) -> list:
         name = p.get("file") or (f"{p['kind']}-{p.get('y') or p.get('flag')}-vs-{p['x']}")
         title = p.get("title") or f"{spec.get('name', 'sweep')}: {spec.get('description', '')}"[:90]
         if p["kind"] == "lines":
-            other, lims = None, limits
+            other, lims, limit_y = None, limits, None
             folder = Path(compare) if compare is not None else (out / p["compare"] if p.get("compare") else None)
             if compare is not None and not (folder / "sweep.json").is_file():
                 raise InputError(f"the sweep to compare with, {str(folder)!r}, holds no sweep (sweep.json)")
             if folder is not None and (folder / "sweep.json").is_file():   # a spec's compare may not be run yet
                 other = read_summary(folder)
-                lims = limits or read_limits(folder)
+                if not limits:
+                    lims, limit_y = read_limits(folder), p.get("compare_y")
             paths.append(plot_lines(rows, out / f"{name}.png", x=p["x"], y=p["y"], lines=p.get("lines"),
                                     logx=p.get("logx", False), logy=p.get("logy", False),
                                     limits=lims if p.get("limit") else None, title=title, label=p.get("label"),
                                     compare=other, compare_y=p.get("compare_y"),
-                                    compare_label=p.get("compare_label", "compared sweep")))
+                                    compare_label=p.get("compare_label", "compared sweep"), limit_y=limit_y))
         else:
             curve = game_curve(game, p["curve"]) if p.get("curve") else None
             paths.append(plot_phase(rows, out / f"{name}.png", x=p["x"], y=p["y"], flag=p["flag"],
