@@ -96,8 +96,9 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
                 kind = str(lim.get("kind") or "limit")
                 touched = bool(lim.get("boundary_touch"))
                 note = " (clipped by the domain)" if touched else ""
-                ax.axhline(_num(lim.get(limit_y or y)), color=c, ls=_LIMIT_STYLES[kinds.index(kind) % len(_LIMIT_STYLES)],
-                           lw=1.2, label=f"limit: {kind}, {lines} = {key:g}{note}")
+                style = _LIMIT_STYLES[kinds.index(kind) % len(_LIMIT_STYLES)]
+                ax.axhline(_num(lim.get(limit_y or y)), color=c, ls=style, lw=1.2,
+                           label=f"limit: {kind}, {lines} = {key:g}{note}")
         other = [r for r in compare or [] if r.get("status") == "ok" and (not lines or _num(r.get(lines)) == _num(key))
                  and math.isfinite(_num(r.get(compare_y or y)))]
         if other:
