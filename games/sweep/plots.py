@@ -95,7 +95,7 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
             if lines and _num(lim.get(lines)) == _num(key) and math.isfinite(_num(lim.get(limit_y or y))):
                 kind = str(lim.get("kind") or "limit")
                 touched = bool(lim.get("boundary_touch"))
-                note = " (clipped by the domain)" if touched else ""
+                note = " (clipped)" if touched else ""
                 style = _LIMIT_STYLES[kinds.index(kind) % len(_LIMIT_STYLES)]
                 ax.axhline(_num(lim.get(limit_y or y)), color=c, ls=style, lw=1.2,
                            label=f"limit: {kind}, {lines} = {key:g}{note}")
@@ -118,7 +118,7 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
-        ax.set_title(title, fontsize=10)
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     path = Path(path)
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=120), suffix=".png.tmp")
@@ -155,7 +155,7 @@ def plot_phase(rows, path, *, x, y, flag, curve=None, title=None):
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
-        ax.set_title(title, fontsize=10)
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     path = Path(path)
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=120), suffix=".png.tmp")
