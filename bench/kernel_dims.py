@@ -11,7 +11,8 @@ of the solver's second and third stages, WENO5, global Lax-Friedrichs, float32 s
 the 6-D benchmark uses).  Each problem runs in a child process: the stepper is built and
 its kernels compiled or loaded first (that time is reported apart, as ``compile_s``), then
 ``--calls`` calls are timed one by one and the median is reported as ns per grid point per
-stage.  With ``--before`` the two trees run alternately, ``--rounds`` times each, and the
+stage (``--clock cpu --threads 1``: the CPU time of one thread, what other processes on a
+shared machine disturb least).  With ``--before`` the two trees run alternately, ``--rounds`` times each, and the
 report gives each tree's median over rounds and the ratio.  The machine may be shared: only
 the ratios of one run mean much.
 
@@ -106,7 +107,7 @@ def build(name):
     raise SystemExit(f"unknown problem {name!r}; choose from {', '.join(PROBLEMS)}")
 
 
-def child(name, calls):
+def child(name, calls, clock="wall"):
     from hjreach.runtime import configure_threads
 
     configure_threads()
@@ -126,20 +127,25 @@ def child(name, calls):
     out = np.empty_like(v)
     bound = st.rate(v, out)
     dt = settings.cfl / bound
+    timer = time.perf_counter if clock == "wall" else time.process_time
     times = []
     for _ in range(calls):
-        t = time.perf_counter()
+        t = timer()
         st.rate(v, out, True, y0, dt, 0.75, 0.25)
-        times.append(time.perf_counter() - t)
+        times.append(timer() - t)
     med = statistics.median(times)
     print(json.dumps({"problem": name, "shape": list(grid.shape), "nodes": grid.size, "threads":
-                      numba.get_num_threads(), "compile_s": compile_s, "stage_s": med,
+                      numba.get_num_threads(), "clock": clock, "rings": getattr(st, "rings", 0),
+                      "order": list(st.order), "compile_s": compile_s, "stage_s": med,
                       "ns_per_point_stage": med / grid.size * 1e9, "checksum": float(np.abs(out).sum())}))
 
 
-def run_child(tree, name, calls):
-    cmd = [sys.executable, "-m", "bench.kernel_dims", "--child", name, "--calls", str(calls)]
-    p = subprocess.run(cmd, cwd=tree, capture_output=True, text=True, timeout=1800)
+def run_child(tree, name, calls, threads=None, clock="wall"):
+    cmd = [sys.executable, "-m", "bench.kernel_dims", "--child", name, "--calls", str(calls), "--clock", clock]
+    env = dict(os.environ)
+    if threads:
+        env["NUMBA_NUM_THREADS"] = str(threads)
+    p = subprocess.run(cmd, cwd=tree, capture_output=True, text=True, timeout=1800, env=env)
     if p.returncode:
         raise RuntimeError(f"{tree} {name}: {p.stderr[-3000:]}")
     return json.loads(p.stdout.strip().splitlines()[-1])
@@ -151,10 +157,14 @@ def main(argv=None):
     ap.add_argument("--calls", type=int, default=7)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--before", default=None, help="another checkout to time alternately (e.g. main)")
+    ap.add_argument("--threads", type=int, default=None, help="NUMBA_NUM_THREADS of the children")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall: elapsed time; cpu: the process's CPU time (with --threads 1, the least "
+                         "disturbed by other processes on a shared machine)")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        child(args.child, args.calls)
+        child(args.child, args.calls, args.clock)
         return 0
     trees = [("after", ROOT)]
     if args.before:
@@ -163,18 +173,19 @@ def main(argv=None):
         (before / "bench").mkdir(exist_ok=True)
         shutil.copyfile(Path(__file__), before / "bench" / "kernel_dims.py")
         trees.insert(0, ("before", before))
-    report = {"load_start": os.getloadavg(), "problems": {}}
+    report = {"load_start": os.getloadavg(), "threads": args.threads, "clock": args.clock, "problems": {}}
     for name in [p for p in args.problems.split(",") if p]:
         rows = {label: [] for label, _ in trees}
         for _ in range(args.rounds):
             for label, tree in trees:
-                rows[label].append(run_child(tree, name, args.calls))
+                rows[label].append(run_child(tree, name, args.calls, args.threads, args.clock))
         entry = {}
         for label, rs in rows.items():
             entry[label] = {"ns_per_point_stage": statistics.median(r["ns_per_point_stage"] for r in rs),
                             "all_ns": [round(r["ns_per_point_stage"], 2) for r in rs],
                             "compile_s": [round(r["compile_s"], 1) for r in rs],
-                            "shape": rs[0]["shape"], "threads": rs[0]["threads"], "checksum": rs[0]["checksum"]}
+                            "shape": rs[0]["shape"], "threads": rs[0]["threads"], "checksum": rs[0]["checksum"],
+                            "order": rs[0].get("order"), "rings": rs[0].get("rings", 0)}
         line = f"{name:7s} {'x'.join(map(str, entry[trees[0][0]]['shape'])):>18s}"
         for label, _ in trees:
             line += f"  {label} {entry[label]['ns_per_point_stage']:7.2f} ns"

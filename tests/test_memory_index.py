@@ -67,8 +67,9 @@ def test_stepper_index_arithmetic_is_int64():
     st = _Stepper(g, Free6D(), hjreach.SolverSettings(dtype="float32"), "brt", order=internal_order(g))
     assert st.shape.dtype == np.int64
     assert int(np.prod(st.shape)) == g.size  # int64 product, no wrap-around
-    assert st.n_outer == N6 ** 3 and st.alpha_max.shape[0] == st.n_outer * st.kblk * st.nblk
-    kblk, nblk = _units(st.internal_shape, 2)
+    # work units: the indices of the axes before K that are not ring sweep axes
+    assert st.n_outer == N6 ** (3 - st.rings) and st.alpha_max.shape[0] == st.n_outer * st.kblk * st.nblk
+    kblk, nblk = _units(st.internal_shape, 2, st.rings)
     assert (kblk, nblk) == (1, 1)  # enough outer units: no splitting
     # the largest flat index the kernels form: sum of (n_k - 1) * stride_k
     strides = np.cumprod((1,) + tuple(st.internal_shape[:0:-1]), dtype=np.int64)[::-1]
