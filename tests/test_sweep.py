@@ -85,7 +85,7 @@ def test_bad_specs_are_refused_naming_the_entry(bad, words):
 def test_shipped_specs_load_by_name():
     assert {"friction-atlas", "hc-phase-map"} <= set(shipped_specs())
     atlas = load_spec("friction-atlas")
-    assert atlas.game == "two-cars" and atlas.axes["speed_mps"] == [1.0, 2.0, 3.0]
+    assert atlas.game == "two-cars" and [m["speed_mps"] for m in atlas.axes["speed"]] == [1.0, 2.0, 3.0]
     fr = atlas.axes["friction"]
     assert fr[0] == pytest.approx(0.05) and fr[-1] == pytest.approx(3.0)
     assert np.allclose(np.diff(np.log(fr)), np.log(fr[1] / fr[0]))
