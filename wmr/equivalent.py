@@ -29,8 +29,12 @@ Fig. 6.17: 3 / 8.8 = 0.34 rad/s).
         omega_max(v) = ( -v/b + sqrt((v/b)^2 + 8 tau_max / (r M d)) ) / 2,   R_torque = v / omega_max
 
     (3.84, 2.77, 2.10 rad/s and 0.26, 0.72, 1.43 m at 1, 2, 3 m/s).  Checked in closed loop: the
-    yaw-rate tracking of :mod:`wmr.esc` on friction 3 and 30 holds 0.98-0.97 of ``omega_max`` at the
-    commanded speed, and a command 10 % above it loses the speed (the torques saturate).  The
+    yaw-rate tracking of :mod:`wmr.esc` on friction 3 and 30 holds 0.95-0.98 of ``omega_max`` at
+    the commanded speed, and a command 10 % above it loses the speed (the torques saturate;
+    at 3 m/s on friction 3 slip helps and 1.04 ``omega_max`` is held).  With slip the inner
+    wheel needs less (``F1 + F2 = -M omega (eta_dot + d omega)``), so at moderate friction the
+    robot may turn a little tighter than ``R_torque`` (the ESC turn at 2 m/s on friction 0.77:
+    0.59 m); the closed form is the limit of no slip.  The
     equivalent radius is then ``max(R_(6.6), R_torque)``: above friction 0.38 (1 m/s), 0.54 (2 m/s),
     0.62 (3 m/s) the torque, not the road, sets it, and as friction grows the equivalent pursuer
     tends to the torque-limited car, not to a pursuer that turns at will.
