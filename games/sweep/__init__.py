@@ -4,7 +4,10 @@ A sweep is a base scenario plus axes to vary (:mod:`games.sweep.spec`); each cas
 that solves, checks and measures one scenario (:mod:`games.sweep.task`); :mod:`games.sweep.engine`
 runs them on a LocalCluster or a cluster by address and keeps the summary table
 (:mod:`games.sweep.table`) as cases finish; :mod:`games.sweep.plots` draws measure-vs-axis lines
-and phase maps.  Only :mod:`games.sweep.adapter` knows the games' API.
+and phase maps.  The sweep layer names no game: it builds cases through
+:mod:`games.sweep.adapter` and asks a game what else it knows through the sweep hooks of the
+Game contract (:mod:`games.base`: derived axes, summary columns, phase-map curves, reference
+limits).
 
 Dask and pyarrow are imported only when a sweep runs (the ``sweep`` extra), so ``hjreach solve``
 does not pay for them::
