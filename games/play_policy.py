@@ -8,8 +8,8 @@ the players can steer by it throughout (the **stationary** policy); that is the 
 feedback only when the tube has stopped changing by ``T`` (a converged tube: then
 ``V(., T - t) = V(., T)`` near the set's boundary for every ``t``).  For a tube still growing
 at ``T`` the stationary policy is not optimal play, and a check built on it can make a
-correct set look wrong (the Homicidal Chauffeur whose capture region is the whole plane,
-solved to 3 s: 59 of 100 outside samples "escape" when played on ``V(., 3)``, all 100 agree
+correct set look wrong (a game whose capture region is the whole plane, the dissertation's
+6.1.1 case solved to 3 s: 59 of 100 outside samples "escape" when played on ``V(., 3)``, all 100 agree
 when played on the stored times).
 
 :func:`play_policy` decides, from the result alone:

@@ -16,7 +16,7 @@ A car-like player is any object with
   the fraction of the maximum turn rate (``+1`` = counter-clockwise).
 
 :class:`KinematicCar` (a Dubins car) implements it, and so can a dynamic robot model.
-:class:`HolonomicPlayer` (the Homicidal Chauffeur's evader) has ``holonomic = True`` and its
+:class:`HolonomicPlayer` (an evader free to pick its direction) has ``holonomic = True`` and its
 ``step(dt, heading)`` takes the world heading (rad) to move along instead.
 
 Strategy protocol

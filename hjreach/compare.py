@@ -66,7 +66,7 @@ def _meta(result):
 def _frame_notes(ra, rb):
     """Notes when A and B are not the same problem: other game, frame or parameters.
 
-    A node-by-node comparison of results in different frames (e.g. two cars in the pursuer's
+    A node-by-node comparison of results in different frames (e.g. one game in the pursuer's
     and in the evader's frame) compares different states at each node, so a high agreement
     means nothing; say so instead of letting the number stand alone.
     """
@@ -81,7 +81,7 @@ def _frame_notes(ra, rb):
     if fa and fb and fa != fb:
         notes.append(f"A is in the {fa}'s frame and B in the {fb}'s frame: each node means a different state "
                      "in the two results, so the node-by-node agreement below does not measure whether they "
-                     "agree; bring one into the other's frame first (games.two_cars.swap_frame)")
+                     "agree; bring one into the other's frame first (the game module's frame conversion)")
     diff = sorted(k for k in set(pa) & set(pb) if k != "frame" and pa[k] != pb[k])
     if diff:
         notes.append("the game parameters differ: " + ", ".join(f"{k} {pa[k]!r} vs {pb[k]!r}" for k in diff))

@@ -18,7 +18,7 @@ periodic axis).  Files are written atomically.
 
 Styles (``style=``): ``"set"`` fills the set; ``"value"`` adds a colour map of ``V`` itself
 (diverging at the set's level, so the set is the blue side); :func:`plot_isochrones` draws the
-classic picture of a 2-D game such as the Homicidal Chauffeur: contour lines of the stored
+classic picture of a 2-D pursuit game: contour lines of the stored
 hitting time (the time to capture under optimal play) and, when several times are stored,
 the tube's boundary at each of them (the two agree: the tube at time ``t`` is where the hitting
 time is ``<= t``).
@@ -516,7 +516,7 @@ def plot_isochrones(result, path, *, levels=None, capture_radius=None, pursuer=N
                     frame_note=None, obstacle=None, dpi=120) -> Path:
     """PNG of a 2-D result's time to capture: isochrones of the hitting time and the tubes.
 
-    The classic picture of the Homicidal Chauffeur: contour lines of ``result.hit_time``
+    The classic picture of a 2-D pursuit game: contour lines of ``result.hit_time``
     (the earliest time-to-go at which the state is in the set: the time to capture under
     optimal play) at ``levels`` (default :func:`isochrone_levels`), the region between them
     shaded by time, and, when the result stores several times (``values``), the tube's

@@ -112,8 +112,8 @@ class Result:
     def volume(self) -> float:
         """Measure of the set: nodes with ``V <= 0`` times the cell volume.
 
-        In the product of the axes' units (``m²·rad`` for the two-cars game's ``x, y, psi``;
-        ``m²`` for the Homicidal Chauffeur); :func:`hjreach.plotting.volume_unit` spells it.
+        In the product of the axes' units (``m²·rad`` for states ``x, y, psi``; ``m²`` for
+        ``x, y``); :func:`hjreach.plotting.volume_unit` spells it.
         """
         return float(np.count_nonzero(self.value <= 0)) * self.grid.cell_volume
 
