@@ -49,10 +49,45 @@ def _rk_stages(settings):
     return int(settings.time_integrator[-1])
 
 
-def _two_cars(speed, friction, v2=2.0, R2=2.0, l=0.48):
+def _two_cars(speed, friction, v2=2.0, R2=2.0, l=0.48, mismatch="evader"):
     from games.slip_aware import SlipAwareTwoCars
 
-    return SlipAwareTwoCars.from_robot(speed, friction, v2=v2, l=l, R2=R2)
+    return SlipAwareTwoCars.from_robot(speed, friction, v2=v2, l=l, R2=R2, mismatch=mismatch)
+
+
+#: The ``hjreach run`` domain in (x, y) and its default 4-D grid's spacing there (35 x 33 points).
+_BASE_LO, _BASE_HI = (-1.5, -3.5), (6.0, 3.5)
+_BASE_SPACING = (7.5 / 34, 7.0 / 32)
+
+
+def fit_domain(kin, horizon, *, clearance=1.0, grow=0.5, npsi=28, tries=6, lo=_BASE_LO, hi=_BASE_HI,
+               spacing=_BASE_SPACING):
+    """An ``(x, y)`` domain that holds the kinematic-equivalent tube with room around it.
+
+    The 3-D kinematic-equivalent tube (which contains the slip-aware sets up to a cell, see the
+    tests) is solved at the default grid's spacing; while its value on an ``x`` or ``y`` edge of
+    the domain is below ``clearance`` (the validation's sampling band beyond the set: outside
+    samples are drawn with ``margin < V <= margin + band``), that edge moves out by ``grow``
+    times the axis' extent.  Returns ``(lo, hi, shape_xy, result3)``.
+    """
+    lo, hi = list(lo), list(hi)
+    for _ in range(tries):
+        shape = tuple(int(round((hi[k] - lo[k]) / spacing[k])) + 1 for k in range(2))
+        g3 = hjreach.Grid((lo[0], lo[1], 0.0), (hi[0], hi[1], 2 * math.pi), shape + (npsi,), (False, False, True))
+        r = hjreach.solve(g3, kin, kin.target(g3), horizon)
+        v = np.asarray(r.value)
+        low = {(0, "lo"): v[0].min(), (0, "hi"): v[-1].min(), (1, "lo"): v[:, 0].min(), (1, "hi"): v[:, -1].min()}
+        short = [key for key, m in low.items() if m < clearance]
+        if not short:
+            return tuple(lo), tuple(hi), shape, r
+        ext = [hi[0] - lo[0], hi[1] - lo[1]]
+        for k, side in short:
+            if side == "lo":
+                lo[k] -= grow * ext[k]
+            else:
+                hi[k] += grow * ext[k]
+    raise RuntimeError(f"no domain within {tries} enlargements holds the kinematic-equivalent tube "
+                       f"(last: lo {lo}, hi {hi})")
 
 
 def _kinematic(speed, friction, v2=2.0, R2=2.0, l=0.48):
@@ -114,7 +149,11 @@ def _kin_solve(game, grid3, horizon):
     return hjreach.solve(grid3, game, game.target(grid3), horizon)
 
 
-def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed=0):
+def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed=0, fit=True):
+    """The kinematic-equivalent tube and the slip-aware pair (inner: mismatch to the evader,
+    outer: mismatch to the pursuer) for the robot at ``speed`` on ``friction``; with ``fit`` the
+    ``(x, y)`` domain is fitted by :func:`fit_domain` and the 4-D grid keeps the default spacing
+    (``shape`` then gives only the ``psi`` and ``w`` points)."""
     from games.slip_validate import (
         default_grid,
         slice_at_yaw_rate,
@@ -124,15 +163,22 @@ def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed
     from games.validate import validate_result
 
     game = _two_cars(speed, friction)
+    outer_game = game.companion()
     m = game.reduced_model()
-    grid = default_grid(game, shape)
+    kin = _kinematic(speed, friction)
+    if fit:
+        lo, hi, nxy, res3 = fit_domain(kin, horizon, npsi=shape[2])
+        grid = default_grid(game, nxy + tuple(shape[2:]), lo + (0.0,), hi + (2 * math.pi,))
+    else:
+        grid = default_grid(game, shape)
+        g3 = hjreach.Grid(grid.lo[:3], grid.hi[:3], grid.shape[:3], grid.periodic[:3])
+        res3 = _kin_solve(kin, g3, horizon)
     t0 = time.perf_counter()
     res = solve_slip_aware(game, grid, horizon)
     t4 = time.perf_counter() - t0
+    res_o = solve_slip_aware(outer_game, grid, horizon)
     _, s0, _ = slice_at_yaw_rate(res, 0.0)
-    kin = _kinematic(speed, friction)
-    g3 = hjreach.Grid(grid.lo[:3], grid.hi[:3], grid.shape[:3], grid.periodic[:3])
-    res3 = _kin_solve(kin, g3, horizon)
+    _, s1, _ = slice_at_yaw_rate(res_o, 0.0)
     cell3 = float(np.prod(grid.spacing[:3]))
     v_kin = float(np.count_nonzero(np.asarray(res3.value) <= 0)) * cell3
     v_slip = float(np.count_nonzero(s0 <= 0)) * cell3
@@ -140,14 +186,23 @@ def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed
                w_max_radps=m.w_max_radps, fraction=m.fraction, lag_s=m.lag_s, k_eta_m=m.k_eta_m,
                d_omega=m.d_omega_radps, d_eta=m.d_eta_mps, d_speed=m.d_speed_mps,
                volume_kinematic=v_kin, volume_slip_w0=v_slip, ratio=v_slip / v_kin if v_kin > 0 else math.nan,
+               volume_outer_w0=float(np.count_nonzero(s1 <= 0)) * cell3,
+               volume_gap_w0=float(np.count_nonzero((s1 <= 0) & (s0 > 0))) * cell3,
                volume_4d=res.volume() * game.w1_max, solve_4d_s=t4, steps_4d=int(res.metadata["steps"]),
-               shape=list(grid.shape))
+               shape=list(grid.shape), lo=list(grid.lo), hi=list(grid.hi),
+               boundary_touch=dict(kinematic=[list(t) for t in res3.boundary_touch()],
+                                   inner=[list(t) for t in res.boundary_touch() if t[0] < 3],
+                                   outer=[list(t) for t in res_o.boundary_touch() if t[0] < 3]))
     if validate:
-        rep = validate_slip_aware(res, game, "slipping-lag", samples=samples, seed=seed)
-        row["slip_inside"] = [rep["inside"]["agree"], rep["inside"]["samples"]]
-        row["slip_outside"] = [rep["outside"]["agree"], rep["outside"]["samples"]]
-        rep = validate_slip_aware(res, game, "kinematic-lag", samples=samples, seed=seed, sides=("outside",))
-        row["slip_outside_kinematic_lag"] = [rep["outside"]["agree"], rep["outside"]["samples"]]
+        for kind in ("slipping-lag", "kinematic-lag"):
+            sides = ("inside", "outside") if kind == "slipping-lag" else ("outside",)
+            rep = validate_slip_aware(res, game, kind, samples=samples, seed=seed, sides=sides)
+            rep_o = validate_slip_aware(res_o, outer_game, kind, samples=samples, seed=seed, sides=("outside",))
+            key = "slip" if kind == "slipping-lag" else "slip_kinematic_lag"
+            if "inside" in rep:
+                row[f"{key}_inside"] = [rep["inside"]["agree"], rep["inside"]["samples"]]
+            row[f"{key}_outside_outer"] = [rep_o["outside"]["agree"], rep_o["outside"]["samples"]]
+            row[f"{key}_outside_inner"] = [rep["outside"]["agree"], rep["outside"]["samples"]]
         res3.metadata.update(game="two-cars", parameters=kin.parameters(), horizon=horizon,
                              pursuer_model=dict(friction=friction))
         rep = validate_result(res3, pursuer="slipping-track", samples=samples, seed=seed, friction=friction)
@@ -163,21 +218,25 @@ def _frac(p):
 def cmd_table(args):
     rows = [_both_sets(v, mu, tuple(args.shape), args.horizon, samples=args.samples, seed=args.seed)
             for v in args.speeds for mu in args.frictions]
-    print("| v (m/s) | mu | v/R (rad/s) | w_max (rad/s) | T_lag (s) | D_w, D_eta, D_v | kinematic-equivalent volume "
-          "| slip-aware (w=0) volume | ratio | slip-aware inside / outside (slipping robot) | outside (kinematic-lag) "
-          "| kinematic-equivalent inside (slipping-track) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| v (m/s) | mu | domain x, y (m) | grid | v/R (rad/s) | w_max (rad/s) | T_lag (s) | D_w, D_eta, D_v "
+          "| kinematic-equivalent volume | slip-aware inner / outer / gap (w=0) | inner / kinematic "
+          "| slipping robot: inside inner captured | outside outer escaped | outside inner escaped "
+          "| kinematic-lag: outside outer / inner escaped | kinematic-equivalent inside (slipping-track) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['speed_mps']:g} | {r['friction']:g} | {r['w_eq_radps']:.3f} | {r['w_max_radps']:.3f} | "
-              f"{r['lag_s']:g} | {r['d_omega']:.3f}, {r['d_eta']:.3f}, {r['d_speed']:.3f} | {r['volume_kinematic']:.3f} | "
-              f"{r['volume_slip_w0']:.3f} | {r['ratio']:.2f} | {_frac(r.get('slip_inside'))} / "
-              f"{_frac(r.get('slip_outside'))} | {_frac(r.get('slip_outside_kinematic_lag'))} | "
-              f"{_frac(r.get('kin_inside_slipping_track'))} |")
+        print(f"| {r['speed_mps']:g} | {r['friction']:g} | [{r['lo'][0]:g}, {r['hi'][0]:g}] x [{r['lo'][1]:g}, "
+              f"{r['hi'][1]:g}] | {'x'.join(map(str, r['shape']))} | {r['w_eq_radps']:.3f} | {r['w_max_radps']:.3f} | "
+              f"{r['lag_s']:g} | {r['d_omega']:.3f}, {r['d_eta']:.3f}, {r['d_speed']:.3f} | {r['volume_kinematic']:.2f} | "
+              f"{r['volume_slip_w0']:.2f} / {r['volume_outer_w0']:.2f} / {r['volume_gap_w0']:.2f} | {r['ratio']:.2f} | "
+              f"{_frac(r.get('slip_inside'))} | {_frac(r.get('slip_outside_outer'))} | "
+              f"{_frac(r.get('slip_outside_inner'))} | {_frac(r.get('slip_kinematic_lag_outside_outer'))} / "
+              f"{_frac(r.get('slip_kinematic_lag_outside_inner'))} | {_frac(r.get('kin_inside_slipping_track'))} |")
     return rows
 
 
 def cmd_friction(args):
-    rows = [_both_sets(args.speed, mu, tuple(args.shape), args.horizon, validate=False) for mu in args.frictions]
+    rows = [_both_sets(args.speed, mu, tuple(args.shape), args.horizon, validate=False, fit=False)
+            for mu in args.frictions]
     # the kinematic limit: a car that turns at the robot's torque-limited yaw rate without slip or lag
     print("| mu | v/R (rad/s) | w_max (rad/s) | T_lag (s) | kinematic-equivalent volume | slip-aware (w=0) volume | ratio |")
     print("|---|---|---|---|---|---|---|")
@@ -203,24 +262,37 @@ def cmd_hc(args):
     rows = []
     for name, v1, mu, v2, l, lo, hi, shape, horizon in cases:
         game = SlipAwareHomicidalChauffeur.from_robot(v1, mu, v2, l)
+        outer_game = game.companion()
         grid = default_grid(game, shape, lo, hi)
         times = list(np.linspace(horizon / 8, horizon, 8))
         t0 = time.perf_counter()
         res = solve_slip_aware(game, grid, horizon, times=times, keep="all")
         ts = time.perf_counter() - t0
+        res_o = solve_slip_aware(outer_game, grid, horizon, times=times, keep="all")
         g2, s0, _ = slice_at_yaw_rate(res, 0.0)
+        _, s1, _ = slice_at_yaw_rate(res_o, 0.0)
         kin = HomicidalChauffeur(v1, v2, min_turn_radius_formula(v1, mu), l)
         rk = hjreach.solve(g2, kin, kin.target(g2), horizon)
         cell = float(np.prod(grid.spacing[:2]))
         row = dict(case=name, v1=v1, friction=mu, v2=v2, l=l, w_max=game.w1_max, lag_s=game.lag_s,
+                   d_omega=game.d_omega, d_eta=game.d_eta, d_speed=game.d_speed,
                    area_kinematic=float(np.count_nonzero(np.asarray(rk.value) <= 0)) * cell,
-                   area_slip_w0=float(np.count_nonzero(s0 <= 0)) * cell, solve_s=ts,
-                   domain_area=float(np.prod(np.array(hi) - np.array(lo))))
+                   area_slip_w0=float(np.count_nonzero(s0 <= 0)) * cell,
+                   area_outer_w0=float(np.count_nonzero(s1 <= 0)) * cell,
+                   area_gap_w0=float(np.count_nonzero((s1 <= 0) & (s0 > 0))) * cell,
+                   area_capture_disc=math.pi * l * l, solve_s=ts,
+                   domain_area=float(np.prod(np.array(hi) - np.array(lo))),
+                   boundary_touch=dict(kinematic=[list(t) for t in rk.boundary_touch()],
+                                       inner=[list(t) for t in res.boundary_touch() if t[0] < 2],
+                                       outer=[list(t) for t in res_o.boundary_touch() if t[0] < 2]))
         for margin in (0.1, 0.02):
             rep = validate_slip_aware(res, game, "slipping-lag", samples=args.samples, margin=margin,
                                       band=1.0, seed=args.seed)
-            row[f"margin {margin}"] = dict(inside=[rep["inside"]["agree"], rep["inside"]["samples"]],
-                                           outside=[rep["outside"]["agree"], rep["outside"]["samples"]])
+            rep_o = validate_slip_aware(res_o, outer_game, "slipping-lag", samples=args.samples, margin=margin,
+                                        band=1.0, seed=args.seed, sides=("outside",))
+            row[f"margin {margin}"] = dict(inside_inner=[rep["inside"]["agree"], rep["inside"]["samples"]],
+                                           outside_outer=[rep_o["outside"]["agree"], rep_o["outside"]["samples"]],
+                                           outside_inner=[rep["outside"]["agree"], rep["outside"]["samples"]])
         print(json.dumps(row), flush=True)
         rows.append(row)
     return rows

@@ -208,7 +208,7 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
     slip = None
     counterpart = type(game).slip_aware_game
     if slip_aware and pursuer_model is not None and counterpart is not None:
-        from .slip_pipeline import SLIP_PURSUERS_RUN, run_slip_aware
+        from .slip_pipeline import SLIP_PURSUERS_RUN, format_pair_table, run_slip_aware
 
         t0 = time.perf_counter()
         slip = run_slip_aware(out, game_name=counterpart, kin_result=result, speed_mps=pursuer_model["speed_mps"],
@@ -220,10 +220,16 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
                               validation_progress=validation_progress, log=say)
         timings["slip_aware"] = time.perf_counter() - t0
         files["slip-aware result"] = slip["result"]
+        files["slip-aware outer result"] = slip["outer_result"]
         files["sets figure"] = slip["figure"]
-        sets["slip-aware"] = {"result_file": slip["result"], "model": slip["model"], "pursuers": slip["reports"]}
+        sets["slip-aware"] = {"result_file": slip["result"], "outer_result_file": slip["outer_result"],
+                              "model": slip["model"],
+                              "slice_volumes_w0": dict(inner=slip["slice_volume"], outer=slip["outer_slice_volume"],
+                                                       gap=slip["gap_slice_volume"]),
+                              "pursuers": slip["reports"]}
         say(f"kinematic-equivalent set volume {volume:.4g}, slip-aware set (w = 0) {slip['slice_volume']:.4g}, "
-            f"ratio {slip['ratio']:.3f}")
+            f"ratio {slip['ratio']:.3f}; outer set {slip['outer_slice_volume']:.4g}, "
+            f"gap {slip['gap_slice_volume']:.4g}")
     elif slip_aware:
         say(f"slip-aware set skipped: it needs a game with a slip-aware counterpart (game {scenario.game} "
             f"has {counterpart or 'none'}) and the slipping robot behind the pursuer")
@@ -252,11 +258,13 @@ def run_pipeline(out_dir="results", *, scenario=None, pursuer_model=None, cfl=No
         validation_table=format_validation_table(reports),
         slip_aware=None if slip is None else dict(
             model=slip["model"], solve=slip["solve"], volume=slip["volume"], slice_volume=slip["slice_volume"],
+            outer_volume=slip["outer_volume"], outer_slice_volume=slip["outer_slice_volume"],
+            gap_slice_volume=slip["gap_slice_volume"],
             kinematic_volume=slip["kinematic_volume"], ratio=slip["ratio"], timings_s=slip["timings_s"],
-            validation={k: dict(inside={x: r["inside"][x] for x in ("samples", "agree", "rate")},
-                                outside={x: r["outside"][x] for x in ("samples", "agree", "rate")})
+            validation={k: {side: {x: r[side][x] for x in ("samples", "agree", "rate")}
+                            for side in ("inside", "outside", "outside_inner")}
                         for k, r in slip["reports"].items()},
-            validation_table=format_validation_table(slip["reports"])),
+            validation_table=format_pair_table(slip["reports"])),
         named=reports[pursuers[0]].data.get("named", []),
         named_by_pursuer={k: r.data.get("named", []) for k, r in reports.items()},
         files=files,
@@ -315,6 +323,10 @@ def format_run_summary(summary: dict) -> str:
                      f"interval {100 * so['volume_change_last_interval']:+.2f} %")
         lines.append(f"  volume (robot driving straight, w = 0): {sa['slice_volume']:.4g} m^2 rad vs kinematic "
                      f"equivalent {sa['kinematic_volume']:.4g}: ratio {sa['ratio']:.3f}")
+        if sa.get("outer_slice_volume") is not None:
+            lines.append(f"  the pair: inner set (mismatch to the evader: capture guaranteed) "
+                         f"{sa['slice_volume']:.4g}, outer set (mismatch to the pursuer: escape guaranteed outside) "
+                         f"{sa['outer_slice_volume']:.4g}, gap {sa['gap_slice_volume']:.4g} m^2 rad")
         lines.append("  validation on the slice w = 0:")
         lines.extend("    " + line for line in sa["validation_table"].splitlines())
     lines.append("files:")

@@ -108,10 +108,11 @@ from . import _checks
 from .base import Game, Parameter, check_role
 
 __all__ = ["SlipAwareTwoCars", "SlipAwareHomicidalChauffeur", "cars_hamiltonian", "cars_partial_bounds",
-           "hc_hamiltonian", "hc_partial_bounds", "default_w_shape", "MODEL_NUMBERS"]
+           "hc_hamiltonian", "hc_partial_bounds", "default_w_shape", "MODEL_NUMBERS", "MISMATCH_ROLES"]
 
-# params (two cars) = [v1, v2, w1_max, w2_max, lag, k_eta, D_w, D_eta, D_v, l]; x[3] = z = w / w1_max
-_V1, _V2, _W1, _W2, _LAG, _KETA, _DW, _DETA, _DV, _L = range(10)
+# params (two cars) = [v1, v2, w1_max, w2_max, lag, k_eta, D_w, D_eta, D_v, l, s]; x[3] = z = w / w1_max;
+# s = +1: the mismatch is the evader's (robust capture set), -1: the pursuer's (companion set)
+_V1, _V2, _W1, _W2, _LAG, _KETA, _DW, _DETA, _DV, _L, _SIGN = range(11)
 
 
 @njit(cache=True)
@@ -128,7 +129,7 @@ def cars_hamiltonian(x, p, params):
     sigma = p[0] * x[1] - p[1] * x[0] - p[2]
     return (p[0] * (w * x[1] + v2 * c - v1) + p[1] * (-w * x[0] + v2 * s + k * w) - p[2] * w
             - p[3] * z / lag - abs(p[3]) / lag + params[3] * abs(p[2])
-            + params[8] * abs(p[0]) + params[7] * abs(p[1]) + params[6] * abs(sigma))
+            + params[10] * (params[8] * abs(p[0]) + params[7] * abs(p[1]) + params[6] * abs(sigma)))
 
 
 @njit(cache=True)
@@ -146,7 +147,7 @@ def cars_partial_bounds(x, p_lo, p_hi, params):
             (abs(z) + 1.0) / lag)
 
 
-# params (HC) = [v1, v2, w1_max, lag, k_eta, D_w, D_eta, D_v, l]; x[2] = z = w / w1_max
+# params (HC) = [v1, v2, w1_max, lag, k_eta, D_w, D_eta, D_v, l, s]; x[2] = z = w / w1_max; s as above
 
 
 @njit(cache=True)
@@ -159,7 +160,7 @@ def hc_hamiltonian(x, p, params):
     w = params[2] * z
     return (p[0] * (w * x[1] - k * w) + p[1] * (-w * x[0] - v1) - p[2] * z / lag
             - abs(p[2]) / lag + params[1] * math.sqrt(p[0] * p[0] + p[1] * p[1])
-            + params[6] * abs(p[0]) + params[7] * abs(p[1]) + params[5] * abs(p[0] * x[1] - p[1] * x[0]))
+            + params[9] * (params[6] * abs(p[0]) + params[7] * abs(p[1]) + params[5] * abs(p[0] * x[1] - p[1] * x[0])))
 
 
 @njit(cache=True)
@@ -184,6 +185,10 @@ def default_w_shape(n=None):
     return n
 
 
+#: Who the identified mismatch serves: the evader (robust capture set, the default) or the pursuer
+#: (the companion set, see the module docstring).
+MISMATCH_ROLES = ("evader", "pursuer")
+
 #: The reduced-model numbers a slip-aware game is built from (all given, or all identified).
 MODEL_NUMBERS = ("v1", "w1_max", "lag_s", "k_eta", "d_omega", "d_eta", "d_speed")
 
@@ -202,6 +207,9 @@ _PURSUER_PARAMETERS = (
               inclusive=True, player="pursuer"),
     Parameter("d_speed", "speed disturbance bound (default: identified)", "m/s", minimum=0.0,
               inclusive=True, player="pursuer"),
+    Parameter("mismatch", "the player the robot's bounded mismatch serves: evader (the set where capture is "
+              "guaranteed) or pursuer (its companion: outside it escape is guaranteed)", "", "evader",
+              choices=MISMATCH_ROLES),
 )
 
 
@@ -225,7 +233,8 @@ class _SlipAwareBase(Game, register_game=False):
     #: The pursuer's control samples (fractions of w1_max).
     _PURSUER_SAMPLES = np.array([[-1.0], [0.0], [1.0]])
 
-    def _set_model(self, numbers, speed_mps, friction, robot):
+    def _set_model(self, numbers, speed_mps, friction, robot, mismatch="evader"):
+        self.mismatch = type(self).check("mismatch", mismatch)
         robot = dict(robot) if robot else {}
         speed_mps = robot.get("speed_mps") if speed_mps is None else speed_mps
         friction = robot.get("friction") if friction is None else friction
@@ -283,7 +292,20 @@ class _SlipAwareBase(Game, register_game=False):
         d = dict(self._model())
         d["speed_mps"] = self.speed_mps
         d["friction"] = self.friction
+        d["mismatch"] = self.mismatch
         return {k: v for k, v in d.items() if v is not None}
+
+    @property
+    def mismatch_sign(self) -> float:
+        """+1 when the mismatch is the evader's, -1 when it is the pursuer's (the kernels' ``s``)."""
+        return 1.0 if self.mismatch == "evader" else -1.0
+
+    def companion(self, mismatch=None):
+        """The same game with the mismatch given to the other player (or to ``mismatch``)."""
+        other = mismatch or ("pursuer" if self.mismatch == "evader" else "evader")
+        p = self.parameters()
+        p["mismatch"] = other
+        return type(self).create(**p)
 
     # ------------------------------------------------------------------ players and capture
     pursuer_speed = property(lambda self: self.v1, doc="Pursuer speed v1 (m/s).")
@@ -350,29 +372,44 @@ class _SlipAwareBase(Game, register_game=False):
                             equivalent_turn_rate_radps=float(extra.get("equivalent_turn_rate_radps", math.nan)),
                             fraction=float(extra.get("fraction", math.nan)))
 
+    def _nominal_samples(self, role):
+        return self._PURSUER_SAMPLES if role == "pursuer" else self._evader_samples()
+
     def control_samples(self, role: str) -> np.ndarray:
-        """Admissible controls: the pursuer's ``{-1, 0, 1}``; the evader's nominal samples
-        (:meth:`play_samples`) with every corner of the disturbance box."""
+        """Admissible controls: the pursuer's ``{-1, 0, 1}``, the evader's nominal samples
+        (:meth:`play_samples`); the player the mismatch serves (:attr:`mismatch`) has every
+        corner of the disturbance box appended to each."""
         check_role(role)
-        if role == "pursuer":
-            return self._PURSUER_SAMPLES
-        nominal = self._evader_samples()
+        nominal = self._nominal_samples(role)
+        if role != self.mismatch:
+            return nominal
         corners = _signs(3)
         return np.array([np.concatenate([u, c]) for u in nominal for c in corners])
 
     def play_samples(self, role: str) -> np.ndarray:
         """Controls of the validation's look-ahead play: the disturbances at 0."""
         check_role(role)
-        if role == "pursuer":
-            return self._PURSUER_SAMPLES
-        nominal = self._evader_samples()
+        nominal = self._nominal_samples(role)
+        if role != self.mismatch:
+            return nominal
         return np.concatenate([nominal, np.zeros((len(nominal), 3))], axis=1)
 
-    def _disturbance(self, u_evader):
-        u = np.asarray(u_evader, dtype=np.float64)
-        if u.shape[-1] == 1:
-            return 0.0, 0.0, 0.0
-        return self.d_omega * u[..., 1], self.d_eta * u[..., 2], self.d_speed * u[..., 3]
+    def _disturbance(self, u_pursuer, u_evader):
+        """``(e_w, d_eta, d_v)`` from the entries after the first of either player's control."""
+        out = [0.0, 0.0, 0.0]
+        for u in (u_pursuer, u_evader):
+            u = np.asarray(u, dtype=np.float64)
+            if u.shape[-1] == 4:
+                out = [o + b * u[..., i + 1] for i, (o, b) in enumerate(zip(out, (self.d_omega, self.d_eta,
+                                                                                 self.d_speed)))]
+        return tuple(out)
+
+    def _split_controls(self, u_nominal_pursuer, u_nominal_evader, disturbance):
+        """``(u_pursuer, u_evader)`` of :meth:`optimal_controls`: the disturbance signs appended
+        to the control of the player the mismatch serves."""
+        if self.mismatch == "evader":
+            return u_nominal_pursuer, np.concatenate([u_nominal_evader, disturbance])
+        return np.concatenate([u_nominal_pursuer, -np.asarray(disturbance)]), u_nominal_evader
 
 
 def _from_robot(cls, speed_mps, friction, **kw):
@@ -421,9 +458,10 @@ class SlipAwareTwoCars(_SlipAwareBase):
     partial_bounds = staticmethod(cars_partial_bounds)
 
     def __init__(self, v1=None, w1_max=None, lag_s=None, k_eta=None, d_omega=None, d_eta=None, d_speed=None,
-                 v2=2.0, l=0.48, *, w2_max=None, R2=None, speed_mps=None, friction=None, robot=None):
+                 v2=2.0, l=0.48, *, w2_max=None, R2=None, speed_mps=None, friction=None, robot=None,
+                 mismatch="evader"):
         self._set_model(dict(v1=v1, w1_max=w1_max, lag_s=lag_s, k_eta=k_eta, d_omega=d_omega, d_eta=d_eta,
-                             d_speed=d_speed), speed_mps, friction, robot)
+                             d_speed=d_speed), speed_mps, friction, robot, mismatch)
         self.v2 = self.check("v2", v2)
         self.l = self.check("l", l)
         if w2_max is not None and R2 is not None:
@@ -434,12 +472,12 @@ class SlipAwareTwoCars(_SlipAwareBase):
 
     def _row(self):
         return [self.v1, self.v2, self.w1_max, self.w2_max, self.lag_s, self.k_eta, self.d_omega,
-                self.d_eta, self.d_speed, self.l]
+                self.d_eta, self.d_speed, self.l, self.mismatch_sign]
 
     @classmethod
-    def from_robot(cls, speed_mps, friction, v2, l, *, w2_max=None, R2=None):
+    def from_robot(cls, speed_mps, friction, v2, l, *, w2_max=None, R2=None, mismatch="evader"):
         """The game for the slipping robot at ``speed_mps`` on ``friction``."""
-        return _from_robot(cls, speed_mps, friction, v2=v2, l=l, w2_max=w2_max, R2=R2)
+        return _from_robot(cls, speed_mps, friction, v2=v2, l=l, w2_max=w2_max, R2=R2, mismatch=mismatch)
 
     def __repr__(self):
         return (f"SlipAwareTwoCars(v1={self.v1!r}, w1_max={self.w1_max:.4g}, lag_s={self.lag_s!r}, "
@@ -470,21 +508,23 @@ class SlipAwareTwoCars(_SlipAwareBase):
 
     # --------------------------------------------------------------- play
     def optimal_controls(self, x, p):
-        """``(u_pursuer, u_evader)``: ``w_c / w1_max``; ``(w2 / w2_max, a_w, a_eta, a_v)``, bang-bang."""
+        """``(u_pursuer, u_evader)``: ``w_c / w1_max``; ``w2 / w2_max``, bang-bang; the disturbance
+        fractions ``(a_w, a_eta, a_v)`` appended to the control of the player the mismatch serves."""
         x = np.asarray(x, dtype=np.float64)
         p = np.asarray(p, dtype=np.float64)
         sigma = p[0] * x[1] - p[1] * x[0] - p[2]
-        return np.array([-np.sign(p[3])]), np.array([np.sign(p[2]), np.sign(sigma), -np.sign(p[1]),
-                                                     -np.sign(p[0])])
+        return self._split_controls(np.array([-np.sign(p[3])]), np.array([np.sign(p[2])]),
+                                    np.array([np.sign(sigma), -np.sign(p[1]), -np.sign(p[0])]))
 
     def dynamics(self, x, u_pursuer, u_evader, disturbance=None):
-        """``f(x, u_P, u_E)`` with ``x[3] = w / w1_max``; the disturbances come from the evader's
-        control ``(u2, a_w, a_eta, a_v)`` (0 for a control of one entry) or ``disturbance =
-        (e_w, d_eta, d_v)``.  Broadcasts; controls have the control on the last axis."""
+        """``f(x, u_P, u_E)`` with ``x[3] = w / w1_max``; the disturbances come from the controls
+        (``(u, a_w, a_eta, a_v)`` for the player the mismatch serves; 0 for a control of one
+        entry) or ``disturbance = (e_w, d_eta, d_v)``.  Broadcasts; controls have the control on
+        the last axis."""
         x = np.asarray(x, dtype=np.float64)
         u = np.asarray(u_pursuer, dtype=np.float64)[..., 0]
         w2 = self.w2_max * np.asarray(u_evader, dtype=np.float64)[..., 0]
-        ew, de, dv = self._disturbance(u_evader) if disturbance is None else disturbance
+        ew, de, dv = self._disturbance(u_pursuer, u_evader) if disturbance is None else disturbance
         z = x[..., 3]
         w = self.w1_max * z
         om = w + ew
@@ -541,19 +581,19 @@ class SlipAwareHomicidalChauffeur(_SlipAwareBase):
     n_evader_headings = 16
 
     def __init__(self, v1=None, w1_max=None, lag_s=None, k_eta=None, d_omega=None, d_eta=None, d_speed=None,
-                 v2=1.5, l=0.24, *, speed_mps=None, friction=None, robot=None):
+                 v2=1.5, l=0.24, *, speed_mps=None, friction=None, robot=None, mismatch="evader"):
         self._set_model(dict(v1=v1, w1_max=w1_max, lag_s=lag_s, k_eta=k_eta, d_omega=d_omega, d_eta=d_eta,
-                             d_speed=d_speed), speed_mps, friction, robot)
+                             d_speed=d_speed), speed_mps, friction, robot, mismatch)
         self.v2 = self.check("v2", v2)
         self.l = self.check("l", l)
 
     def _row(self):
         return [self.v1, self.v2, self.w1_max, self.lag_s, self.k_eta, self.d_omega, self.d_eta,
-                self.d_speed, self.l]
+                self.d_speed, self.l, self.mismatch_sign]
 
     @classmethod
-    def from_robot(cls, speed_mps, friction, v2, l):
-        return _from_robot(cls, speed_mps, friction, v2=v2, l=l)
+    def from_robot(cls, speed_mps, friction, v2, l, *, mismatch="evader"):
+        return _from_robot(cls, speed_mps, friction, v2=v2, l=l, mismatch=mismatch)
 
     def __repr__(self):
         return (f"SlipAwareHomicidalChauffeur(v1={self.v1!r}, w1_max={self.w1_max:.4g}, "
@@ -585,14 +625,14 @@ class SlipAwareHomicidalChauffeur(_SlipAwareBase):
         """``(u_pursuer, u_evader)``: ``w_c / w1_max``; ``(heading, a_w, a_eta, a_v)``."""
         x = np.asarray(x, dtype=np.float64)
         p = np.asarray(p, dtype=np.float64)
-        return np.array([-np.sign(p[2])]), np.array([math.atan2(p[0], p[1]), np.sign(p[0] * x[1] - p[1] * x[0]),
-                                                     np.sign(p[0]), -np.sign(p[1])])
+        return self._split_controls(np.array([-np.sign(p[2])]), np.array([math.atan2(p[0], p[1])]),
+                                    np.array([np.sign(p[0] * x[1] - p[1] * x[0]), np.sign(p[0]), -np.sign(p[1])]))
 
     def dynamics(self, x, u_pursuer, u_evader, disturbance=None):
         x = np.asarray(x, dtype=np.float64)
         u = np.asarray(u_pursuer, dtype=np.float64)[..., 0]
         psi = np.asarray(u_evader, dtype=np.float64)[..., 0]
-        ew, de, dv = self._disturbance(u_evader) if disturbance is None else disturbance
+        ew, de, dv = self._disturbance(u_pursuer, u_evader) if disturbance is None else disturbance
         z = x[..., 2]
         w = self.w1_max * z
         om = w + ew

@@ -111,28 +111,43 @@ def run_slip_aware(out, *, game_name=None, kin_result, speed_mps, friction, v2, 
     t0 = time.perf_counter()
     T = float(horizon)
     check = T - min(1.0, 0.25 * T)
-    res = solve_slip_aware(game, grid, T, settings=settings, times=[check, T], keep="all", progress=progress)
-    timings["solve"] = time.perf_counter() - t0
-    before = np.count_nonzero(np.asarray(res.values[-2]) <= 0)
-    after = np.count_nonzero(np.asarray(res.values[-1]) <= 0)
-    growth = (after - before) / before if before else math.nan
-    res.values = None
-    res.times = np.array([res.times[-1]])
-    res.metadata["volume_change_last_interval"] = dict(from_s=check, to_s=T, relative=growth)
-    res.metadata["reduced_model"] = m.to_dict() | {"observed": None}
-    path = str(res.save(out / "slip-aware.npz"))
-    _, s0, _ = slice_at_yaw_rate(res, 0.0)
     cell3 = float(np.prod(grid.spacing[:3]))
+    solved = {}
+    for which, g, name in (("inner", game, "slip-aware.npz"), ("outer", game.companion(), "slip-aware-outer.npz")):
+        t1 = time.perf_counter()
+        r = solve_slip_aware(g, grid, T, settings=settings, times=[check, T], keep="all", progress=progress)
+        before = np.count_nonzero(np.asarray(r.values[-2]) <= 0)
+        after = np.count_nonzero(np.asarray(r.values[-1]) <= 0)
+        growth = (after - before) / before if before else math.nan
+        r.values = None
+        r.times = np.array([r.times[-1]])
+        r.metadata["volume_change_last_interval"] = dict(from_s=check, to_s=T, relative=growth)
+        r.metadata["reduced_model"] = m.to_dict() | {"observed": None}
+        r.metadata["slip_aware_set"] = which
+        file = str(r.save(out / name))
+        _, sl, _ = slice_at_yaw_rate(r, 0.0)
+        solved[which] = dict(game=g, result=r, file=file, growth=growth, slice=sl, wall=time.perf_counter() - t1)
+        say(f"slip-aware {which} set ({_SET_MEANING[which]}) solved in {solved[which]['wall']:.1f} s "
+            f"({r.metadata['steps']} steps); wrote {file}")
+    timings["solve"] = time.perf_counter() - t0
+    res, growth, s0 = solved["inner"]["result"], solved["inner"]["growth"], solved["inner"]["slice"]
+    path = solved["inner"]["file"]
+    s_out = solved["outer"]["slice"]
     slice_volume = float(np.count_nonzero(s0 <= 0)) * cell3
+    outer_slice_volume = float(np.count_nonzero(s_out <= 0)) * cell3
+    gap_volume = float(np.count_nonzero((s_out <= 0) & (s0 > 0))) * cell3
     kin_volume = kin_result.volume()
-    say(f"slip-aware set solved in {timings['solve']:.1f} s ({res.metadata['steps']} steps); wrote {path}")
     reports = {}
     t0 = time.perf_counter()
     for kind in pursuers:
         cb = validation_progress(kind) if validation_progress is not None else None
-        reports[kind] = validate_slip_aware(res, game, kind, samples=samples, margin=margin, band=band, seed=seed,
-                                            progress=cb)
-        say(f"validated the slip-aware set with the {kind} pursuer in {reports[kind]['wall_time_s']:.1f} s")
+        inner = validate_slip_aware(res, game, kind, samples=samples, margin=margin, band=band, seed=seed,
+                                    progress=cb)
+        outer = validate_slip_aware(solved["outer"]["result"], solved["outer"]["game"], kind, samples=samples,
+                                    margin=margin, band=band, seed=seed, sides=("outside",), progress=cb)
+        reports[kind] = _pair_report(inner, outer)
+        say(f"validated the slip-aware pair with the {kind} pursuer in "
+            f"{inner['wall_time_s'] + outer['wall_time_s']:.1f} s")
     timings["validation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     fig = str(plot_both_sets(kin_result, res, out / "sets.png", capture_radius=l,
@@ -140,11 +155,59 @@ def run_slip_aware(out, *, game_name=None, kin_result, speed_mps, friction, v2, 
                                    "equivalent vs slip-aware"))
     timings["figure"] = time.perf_counter() - t0
     meta = res.metadata
-    return dict(model={k: v for k, v in m.to_dict().items() if k != "observed"}, result=path, figure=fig,
+    ometa = solved["outer"]["result"].metadata
+    return dict(model={k: v for k, v in m.to_dict().items() if k != "observed"}, result=path,
+                outer_result=solved["outer"]["file"], figure=fig,
                 solve=dict(shape=list(grid.shape), lo=list(grid.lo), hi=list(grid.hi), steps=meta["steps"],
                            wall_time_s=meta["wall_time_s"], compile_time_s=meta["compile_time_s"],
-                           volume_change_last_interval=growth),
+                           volume_change_last_interval=growth,
+                           outer=dict(steps=ometa["steps"], wall_time_s=ometa["wall_time_s"],
+                                      compile_time_s=ometa["compile_time_s"],
+                                      volume_change_last_interval=solved["outer"]["growth"])),
                 volume=res.volume() * game.w1_max,   # m^2 rad rad/s (the solver's last axis is w / w_max)
-                slice_volume=slice_volume, kinematic_volume=kin_volume,
+                outer_volume=solved["outer"]["result"].volume() * game.w1_max,
+                slice_volume=slice_volume, outer_slice_volume=outer_slice_volume, gap_slice_volume=gap_volume,
+                kinematic_volume=kin_volume,
                 ratio=slice_volume / kin_volume if kin_volume > 0 else math.nan,
                 reports=reports, timings_s=timings)
+
+
+#: What the two sets of the slip-aware pair are (the mismatch given to one player or the other).
+_SET_MEANING = {"inner": "mismatch to the evader: capture guaranteed inside",
+                "outer": "mismatch to the pursuer: escape guaranteed outside"}
+
+
+def _pair_report(inner, outer):
+    """One validation report of the slip-aware pair: ``inside`` = inside the inner set (captured?),
+    ``outside`` = outside the outer set (escaped?), ``outside_inner`` = outside the inner set,
+    gap included (escaped?: not guaranteed, reported for honesty), plus both runs' settings."""
+    rep = {k: v for k, v in inner.items() if k not in ("inside", "outside", "wall_time_s")}
+    rep["inside"] = inner["inside"]
+    rep["outside"] = outer["outside"]
+    rep["outside_inner"] = inner["outside"]
+    rep["sides"] = dict(inside="inside the inner set (mismatch to the evader), margin > 0: must be captured",
+                        outside="outside the outer set (mismatch to the pursuer), margin > 0: must escape",
+                        outside_inner="outside the inner set (the gap between the sets included): escape "
+                                      "is not guaranteed there")
+    rep["outer_settings"] = outer["settings"]
+    rep["wall_time_s"] = inner["wall_time_s"] + outer["wall_time_s"]
+    return rep
+
+
+def _pct(rate):
+    return "-" if rate is None else f"{100 * rate:.0f} %"
+
+
+def format_pair_table(reports) -> str:
+    """One line per pursuer kind: inside the inner set captured, outside the outer set escaped,
+    and outside the inner set escaped (gap included; not guaranteed)."""
+    head = (f"{'pursuer':<15} {'inside inner captured':>22} {'outside outer escaped':>22} "
+            f"{'outside inner escaped':>22}")
+    lines = [head, "-" * len(head)]
+    for kind, d in reports.items():
+        cells = []
+        for side in ("inside", "outside", "outside_inner"):
+            r = d.get(side)
+            cells.append("-" if r is None else f"{r['agree']} of {r['samples']} ({_pct(r['rate'])})")
+        lines.append(f"{kind:<15} " + " ".join(f"{c:>22}" for c in cells))
+    return "\n".join(lines)

@@ -123,14 +123,19 @@ def test_run_writes_every_file_and_validates(run_small):
 
 def test_run_computes_and_validates_the_slip_aware_set(run_small):
     out, text = run_small
-    for name in ("slip-aware.npz", "sets.png"):
+    for name in ("slip-aware.npz", "slip-aware-outer.npz", "sets.png"):
         assert (out / name).is_file(), name
     val = json.loads((out / "validation.json").read_text())
     assert set(val["sets"]) == {"kinematic-equivalent", "slip-aware"}
     rep = val["sets"]["slip-aware"]["pursuers"]["slipping-lag"]
     assert rep["settings"]["yaw_rate_slice"] == 0.0
-    for side in ("inside", "outside"):
+    # the pair: inside the inner set, outside the outer set, and outside the inner set
+    for side in ("inside", "outside", "outside_inner"):
         assert rep[side]["samples"] == 40
+    vols = val["sets"]["slip-aware"]["slice_volumes_w0"]
+    assert 0 < vols["inner"] <= vols["outer"] and vols["gap"] == pytest.approx(vols["outer"] - vols["inner"])
+    outer = hjreach.Result.load(out / "slip-aware-outer.npz")
+    assert outer.metadata["parameters"]["mismatch"] == "pursuer"
     # well inside the coarse 4-D set the slipping robot captures
     assert rep["inside"]["rate"] >= 0.9
     res = hjreach.Result.load(out / "slip-aware.npz")

@@ -154,6 +154,71 @@ def test_hc_hamiltonian_is_the_max_min(model):
         assert game.hamiltonian_at(x, p) == pytest.approx(_brute_hc(game, x, p), rel=1e-4, abs=1e-6)
 
 
+def _brute_companion(game, x, p):
+    """max over the evader of min over the pursuer's turn command *and* the mismatch (the
+    companion game): the mismatch on the pursuer's side."""
+    dist = list(itertools.product(*(np.linspace(-b, b, 3) for b in (game.d_omega, game.d_eta, game.d_speed))))
+    if isinstance(game, SlipAwareTwoCars):
+        evader = [np.array([w2]) for w2 in np.linspace(-1, 1, 5)]
+    else:
+        evader = [np.array([h]) for h in np.linspace(0, 2 * np.pi, 721)]
+    best = -math.inf
+    for ue in evader:
+        low = min(float(p @ game.dynamics(x, np.array([wc]), ue, disturbance=d))
+                  for wc in np.linspace(-1, 1, 5) for d in dist)
+        best = max(best, low)
+    return best
+
+
+def test_companion_hamiltonian_is_the_max_min(model):
+    """The companion game (the robot's mismatch given to the pursuer) against a brute-force
+    max-min over sampled controls, for both games; the game's own optimal controls attain H;
+    and H_companion <= H everywhere (so the companion set contains the set)."""
+    cars = _game(model).companion()
+    hc = SlipAwareHomicidalChauffeur(model.speed_mps, model.w_max_radps, model.lag_s, model.k_eta_m,
+                                     model.d_omega_radps, model.d_eta_mps, model.d_speed_mps, v2=1.5, l=0.24,
+                                     mismatch="pursuer")
+    assert cars.mismatch == "pursuer" and cars.companion().mismatch == "evader"
+    rng = np.random.default_rng(11)
+    for game, n in ((cars, 12), (hc, 6)):
+        d = game.ndim
+        for _ in range(n):
+            x = rng.uniform(-2.5, 2.5, d)
+            x[-1] = rng.uniform(-1, 1)
+            p = rng.normal(size=d)
+            h = game.hamiltonian_at(x, p)
+            tol = dict(abs=1e-9) if game is cars else dict(rel=1e-4, abs=1e-6)
+            assert h == pytest.approx(_brute_companion(game, x, p), **tol)
+            up, ue = game.optimal_controls(x, p)
+            assert len(up) == 4 and len(ue) == 1          # the mismatch is the pursuer's control now
+            assert float(p @ game.dynamics(x, up, ue)) == pytest.approx(h, abs=1e-9)
+            assert h <= game.companion().hamiltonian_at(x, p) + 1e-12
+            # the dissipation bounds do not depend on who holds the mismatch
+            np.testing.assert_array_equal(game.partial_bounds_at(x, p, p),
+                                          game.companion().partial_bounds_at(x, p, p))
+
+
+def test_companion_without_mismatch_is_the_same_game(model):
+    zero = SlipAwareTwoCars(2.0, model.w_max_radps, model.lag_s, model.k_eta_m, 0.0, 0.0, 0.0, v2=2.0, l=0.48,
+                            R2=2.0)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        x = np.array([rng.uniform(-2, 5), rng.uniform(-3, 3), rng.uniform(0, 2 * np.pi), rng.uniform(-1, 1)])
+        p = rng.normal(size=4)
+        assert zero.hamiltonian_at(x, p) == zero.companion().hamiltonian_at(x, p)
+
+
+def test_mismatch_is_checked_and_kept_in_the_metadata(model):
+    from games.base import make_game
+    from hjreach import InputError
+
+    with pytest.raises(InputError, match="mismatch"):
+        _game(model).companion("nobody")
+    g = make_game("two-cars-slip", {**_game(model).parameters(), "mismatch": "pursuer"})
+    assert g.mismatch == "pursuer" and g.params[-1] == -1.0
+    assert make_game("two-cars-slip", g.parameters()).mismatch == "pursuer"
+
+
 def test_game_frames_round_trip(model):
     game = _game(model)
     s = np.array([1.2, -0.7, 2.5, 0.3])
@@ -233,6 +298,34 @@ def small_sets(model):
     g3 = hjreach.Grid(grid.lo[:3], grid.hi[:3], grid.shape[:3], grid.periodic[:3])
     res3 = hjreach.solve(g3, kin, kin.target(g3), 2.0)
     return game, res4, res3
+
+
+@pytest.fixture(scope="session")
+def small_outer(small_sets):
+    """The companion tube (mismatch to the pursuer) on the grid of ``small_sets``."""
+    game, res4, _ = small_sets
+    return game.companion(), solve_slip_aware(game.companion(), res4.grid, 2.0)
+
+
+def test_outer_set_contains_the_inner_set(small_sets, small_outer):
+    """H_outer <= H_inner pointwise with the same target, so V_outer <= V_inner (comparison
+    principle); the scheme keeps that up to round-off away from the x, y edges (two nodes: the
+    extrapolating ghost cells there are no part of the game).  The gap is not empty: the
+    mismatch bounds are not zero."""
+    _, res4, _ = small_sets
+    _, out = small_outer
+    vi, vo = np.asarray(res4.value), np.asarray(out.value)
+    assert np.max((vo - vi)[2:-2, 2:-2]) <= 1e-9
+    assert np.count_nonzero((vo <= 0) & (vi > 0)) > 0
+    assert not np.any((vi <= 0) & (vo > 0))
+
+
+def test_slipping_robot_escapes_from_well_outside_the_outer_set(small_sets, small_outer):
+    outer_game, out = small_outer
+    rep = validate_slip_aware(out, outer_game, "slipping-lag", samples=4, margin=0.3, band=0.5, seed=1,
+                              sides=("outside",))
+    assert rep["outside"]["samples"] == 4
+    assert rep["outside"]["agree"] == 4
 
 
 def test_slip_aware_set_lies_inside_the_kinematic_set(small_sets):
