@@ -11,15 +11,21 @@ Subcommands (each prints a table and, with ``--json PATH``, writes its numbers):
     and of its ``w = 0`` slice at each: the refinement check.
 ``table``
     Two cars at speeds 1, 2, 3 m/s on friction 0.1 and 0.3: the reduced model, the volumes of the
-    kinematic-equivalent set and of the slip-aware set (``w = 0`` slice) and their ratio, and the
-    validation of both by the slipping robot (100 samples per side, margin 0.1).
+    kinematic-equivalent set and of the slip-aware pair (inner set: mismatch to the evader; outer
+    set: mismatch to the pursuer; ``w = 0`` slice) and the inner/kinematic ratio, and the
+    validation by the slipping robot (100 samples per side, margin 0.1): inside the inner set
+    captured, outside the outer set escaped, outside the inner set escaped.  The ``(x, y)``
+    domain is fitted per case (:func:`fit_domain`: enlarged until the kinematic-equivalent tube,
+    which holds the slip-aware sets, keeps a value of at least 0.4 on every edge) at the default
+    grid's spacing; ``--shape`` then sets only the ``psi`` and ``w``
+    points.
 ``friction``
     The dissertation's section 6.6 claim: at 2 m/s, slip-aware set volume at friction 0.1, 0.3, 1, 3
     against the kinematic-equivalent set at the same friction.
 ``hc``
     The slip-aware Homicidal Chauffeur at the dissertation's Fig. 6.15 case (v1 = 2, friction 0.3,
     v2 = 1.5, l = 0.24) and its whole-plane case of section 6.5 (v1 = 1, friction 0.3, v2 = 0.5,
-    l = 0.24), validated by the slipping robot.
+    l = 0.24): the pair of sets, validated by the slipping robot as for ``table``.
 
 The machine these numbers come from is shared: times are only comparable within one run.
 Run as ``python -m bench.slip_aware SUBCOMMAND [options]``.
@@ -60,15 +66,16 @@ _BASE_LO, _BASE_HI = (-1.5, -3.5), (6.0, 3.5)
 _BASE_SPACING = (7.5 / 34, 7.0 / 32)
 
 
-def fit_domain(kin, horizon, *, clearance=1.0, grow=0.5, npsi=28, tries=6, lo=_BASE_LO, hi=_BASE_HI,
+def fit_domain(kin, horizon, *, clearance=0.4, grow=0.25, npsi=28, tries=6, lo=_BASE_LO, hi=_BASE_HI,
                spacing=_BASE_SPACING):
     """An ``(x, y)`` domain that holds the kinematic-equivalent tube with room around it.
 
     The 3-D kinematic-equivalent tube (which contains the slip-aware sets up to a cell, see the
     tests) is solved at the default grid's spacing; while its value on an ``x`` or ``y`` edge of
-    the domain is below ``clearance`` (the validation's sampling band beyond the set: outside
-    samples are drawn with ``margin < V <= margin + band``), that edge moves out by ``grow``
-    times the axis' extent.  Returns ``(lo, hi, shape_xy, result3)``.
+    the domain is below ``clearance`` (the tube's value is the closest approach beyond ``l``
+    under optimal play, in m: 0.4 keeps the set and the validation's margin of 0.1 clear of the
+    edge; the ``hjreach run`` domain has 0.48 at 2 m/s on friction 0.3), that edge moves out by
+    ``grow`` times the axis' extent.  Returns ``(lo, hi, shape_xy, result3)``.
     """
     lo, hi = list(lo), list(hi)
     for _ in range(tries):
@@ -106,8 +113,20 @@ def cmd_solve(args):
     solve_slip_aware(game, default_grid(game, (9, 9, 8, 7)), 0.05, settings=settings)
     warm = time.perf_counter() - t0
     grid = default_grid(game, tuple(args.shape))
-    res = solve_slip_aware(game, grid, args.horizon, settings=settings, times=[args.horizon - 1.0, args.horizon],
-                           keep="all")
+    t_start = time.perf_counter()
+    last = [t_start]
+
+    def progress(tau, horizon, steps):
+        # one line on stderr every ~30 s: a long solve shows its rate before it ends
+        now = time.perf_counter()
+        if now - last[0] >= 30.0:
+            last[0] = now
+            print(f"step {steps}: tau {tau:.3f} of {horizon:g} s after {now - t_start:.0f} s", file=sys.stderr,
+                  flush=True)
+
+    check = max(args.horizon - 1.0, 0.5 * args.horizon)
+    res = solve_slip_aware(game, grid, args.horizon, settings=settings, times=[check, args.horizon],
+                           keep="all", progress=progress)
     meta = res.metadata
     steps = int(meta["steps"])
     n = int(np.prod(grid.shape))
@@ -120,7 +139,8 @@ def cmd_solve(args):
                warmup_s=warm, ns_per_point_stage=ns, peak_rss_mb=_peak_mb(),
                volume_4d=res.volume() * game.w1_max,  # m^2 rad rad/s: the solver's last axis is w / w_max
                slice_w0_volume=float(np.count_nonzero(s0 <= 0)) * cell3,
-               growth_last_second=(after - before) / max(before, 1), horizon_s=args.horizon,
+               growth_last_interval=(after - before) / max(before, 1), growth_interval_s=[check, args.horizon],
+               horizon_s=args.horizon, boundary_touch=[list(t) for t in res.boundary_touch()],
                threads=__import__("numba").get_num_threads())
     print(json.dumps(out))
     return out
@@ -216,7 +236,8 @@ def _frac(p):
 
 
 def cmd_table(args):
-    rows = [_both_sets(v, mu, tuple(args.shape), args.horizon, samples=args.samples, seed=args.seed)
+    rows = [_both_sets(v, mu, tuple(args.shape), args.horizon, samples=args.samples, seed=args.seed,
+                       fit=not args.no_fit)
             for v in args.speeds for mu in args.frictions]
     print("| v (m/s) | mu | domain x, y (m) | grid | v/R (rad/s) | w_max (rad/s) | T_lag (s) | D_w, D_eta, D_v "
           "| kinematic-equivalent volume | slip-aware inner / outer / gap (w=0) | inner / kinematic "
@@ -313,7 +334,9 @@ def main(argv=None):
     t = sub.add_parser("table")
     t.add_argument("--speeds", type=float, nargs="+", default=[1.0, 2.0, 3.0])
     t.add_argument("--frictions", type=float, nargs="+", default=[0.1, 0.3])
-    t.add_argument("--shape", type=int, nargs=4, default=[35, 33, 28, 9])
+    t.add_argument("--shape", type=int, nargs=4, default=[35, 33, 28, 9],
+                   help="4-D grid; with the fitted domain (default) only the psi and w points count")
+    t.add_argument("--no-fit", action="store_true", help="keep the hjreach run domain (no fitting)")
     t.add_argument("--horizon", type=float, default=3.0)
     t.add_argument("--samples", type=int, default=100)
     t.add_argument("--seed", type=int, default=0)

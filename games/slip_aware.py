@@ -12,6 +12,23 @@ the reduced model of :mod:`wmr.reduced` instead, one state more than the kinemat
   **evader** (the maximising player), so that a state inside the set is captured whatever the
   identified mismatch does.
 
+The pair of sets: who holds the mismatch (``mismatch``)
+----------------------------------------------------
+With the mismatch given to the evader (``mismatch="evader"``, the default) the tube is a *robust
+capture* set: from a state inside it the pursuer captures whatever the identified mismatch does.
+A state outside it is **not** thereby a state of escape: the real mismatch is not adversarial,
+so the real robot may still capture from just outside (validation finds such grazes).  The
+*companion* game (``mismatch="pursuer"``, :meth:`companion`) gives the same bounded mismatch to
+the pursuer as a second control; its tube is the set where capture is *possible* for some
+mismatch within the bounds, and outside it the evader escapes whatever the mismatch does.  The
+two Hamiltonians differ only in the sign of the disturbance terms (``+D |.|`` against
+``-D |.|``, the kernels' last parameter ``s = +1 / -1``), so ``H_pursuer <= H_evader`` and by
+the comparison principle the companion (outer) set contains the robust (inner) one.  The pair
+brackets what the robot realises: inside the inner set capture is guaranteed, outside the outer
+set escape is guaranteed, and the gap between them is undecided at the model's resolution (its
+volume measures how much the identified mismatch matters).  Both claims rest on the reduced
+model's bounds (observed maxima times a safety factor, see :mod:`wmr.reduced`).
+
 Two cars, the pursuer's body frame (:class:`SlipAwareTwoCars`, state ``(x, y, psi, w)``)
 --------------------------------------------------------------------------------------
 The evader at ``(x, y)`` in the frame of P0 with the body heading phi (``+x`` forward, ``+y`` left),
@@ -58,11 +75,13 @@ those of the unscaled game up to round-off.  On the ends of the axis ``zdot`` po
 every control, so no information enters from outside and the solver's extrapolating ghost cells
 are harmless.  :meth:`to_game` takes the yaw rate in rad/s and :meth:`yaw_rate` gives it back.
 
-The game contract (:mod:`games.base`) asks ``H(x, p) = p . f(x, u*_P, u*_E)``: the evader's
-control is therefore ``(u2, a_w, a_eta, a_v)``, its turn fraction (two cars) or heading (the
-Homicidal Chauffeur) followed by the disturbances as fractions of their bounds
-(``e_w = D_w a_w``, ``d_eta = D_eta a_eta``, ``d_v = D_v a_v``).  The validation's look-ahead play
-(:mod:`games.slip_validate`) uses :meth:`play_samples`, the nominal controls without disturbance.
+The game contract (:mod:`games.base`) asks ``H(x, p) = p . f(x, u*_P, u*_E)``: the control of
+the player holding the mismatch is therefore its own control followed by the disturbances as
+fractions of their bounds (``e_w = D_w a_w``, ``d_eta = D_eta a_eta``, ``d_v = D_v a_v``): the
+evader's ``(u2, a_w, a_eta, a_v)`` (turn fraction for two cars, heading for the Homicidal
+Chauffeur) by default, the pursuer's ``(w_c / w1_max, a_w, a_eta, a_v)`` in the companion game.
+The validation's look-ahead play (:mod:`games.slip_validate`) uses :meth:`play_samples`, the
+nominal controls without disturbance.
 
 Parameters
 ----------

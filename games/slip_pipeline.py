@@ -3,14 +3,21 @@
 :func:`run_slip_aware` is called by :func:`games.pipeline.run_pipeline` after the
 kinematic-equivalent set (the dissertation's section 6.4 pursuer) has been computed and validated.
 It identifies the reduced model of the robot (:func:`wmr.reduced.reduced_model`), solves the 4-D
-slip-aware two-cars tube (:class:`games.slip_aware.SlipAwareTwoCars`) on the same ``(x, y, psi)``
-domain, validates it on the slice ``w = 0`` with the full slipping robot (``slipping-lag``) and
-with the reduced model's kinematic car without disturbance (``kinematic-lag``), and draws one
-figure with both sets' zero levels on the same ``psi`` slices.
+slip-aware two-cars tubes (:class:`games.slip_aware.SlipAwareTwoCars`) on the same ``(x, y, psi)``
+domain as a pair: the *inner* set with the robot's mismatch given to the evader (capture
+guaranteed inside, ``slip-aware.npz``) and the *outer* set with it given to the pursuer (escape
+guaranteed outside, ``slip-aware-outer.npz``; see the module docstring of
+:mod:`games.slip_aware`).  It validates the pair on the slice ``w = 0`` with the full slipping
+robot (``slipping-lag``) and with the reduced model's kinematic car without disturbance
+(``kinematic-lag``): each report's ``inside`` are samples inside the inner set (must be
+captured), ``outside`` samples outside the outer set (must escape; both players steer by the
+outer value), and ``outside_inner`` samples outside the inner set, gap included (escape not
+guaranteed; reported so that the robust set's own outside rate stays visible).  It draws one
+figure with the kinematic-equivalent and inner sets' zero levels on the same ``psi`` slices.
 
 Default 4-D grid :data:`SLIP_SHAPE` (35 x 33 x 28 x 9 on the run's domain and
 ``w / w_max in [-1, 1]``): about 0.22 m, 0.22 rad and 0.34 rad/s spacing, 290 k nodes, about 560
-steps to the 3 s horizon (the prefilter's ``w`` axis sets the time step).
+steps to the 3 s horizon (the prefilter's ``w`` axis sets the time step), solved twice (the pair).
 """
 from __future__ import annotations
 
@@ -29,9 +36,11 @@ SLIP_SHAPE = (35, 33, 28, 9)
 SLIP_PURSUERS_RUN = ("slipping-lag", "kinematic-lag")
 
 
-def plot_both_sets(kin_result, slip_result, path, *, capture_radius, psis=None, title=None, dpi=110):
+def plot_both_sets(kin_result, slip_result, path, *, capture_radius, psis=None, title=None, dpi=110,
+                   outer_result=None):
     """PNG with the zero levels of the kinematic-equivalent set (3-D) and of the slip-aware set
-    on its slice ``w = 0`` in the ``(x, y)`` plane at several relative headings ``psi``."""
+    (and, if given, its outer companion) on the slice ``w = 0`` in the ``(x, y)`` plane at several
+    relative headings ``psi``."""
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
@@ -41,11 +50,14 @@ def plot_both_sets(kin_result, slip_result, path, *, capture_radius, psis=None, 
     psis = [0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi] if psis is None else list(psis)
     g3 = kin_result.grid
     g4s, v4s, _ = slice_at_yaw_rate(slip_result, 0.0)
+    layers = [(g3, np.asarray(kin_result.value), "#1f77b4", "-"), (g4s, v4s, "#d62728", "--")]
+    if outer_result is not None:
+        g4o, v4o, _ = slice_at_yaw_rate(outer_result, 0.0)
+        layers.append((g4o, v4o, "#ff7f0e", ":"))
     fig = Figure(figsize=(4.0 * len(psis), 4.2))
     for k, psi in enumerate(psis):
         ax = fig.add_subplot(1, len(psis), k + 1)
-        for grid, value, color, style in ((g3, np.asarray(kin_result.value), "#1f77b4", "-"),
-                                          (g4s, v4s, "#d62728", "--")):
+        for grid, value, color, style in layers:
             j = int(round((psi - grid.lo[2]) / grid.spacing[2])) % grid.shape[2]
             xs = grid.lo[0] + grid.spacing[0] * np.arange(grid.shape[0])
             ys = grid.lo[1] + grid.spacing[1] * np.arange(grid.shape[1])
@@ -59,10 +71,13 @@ def plot_both_sets(kin_result, slip_result, path, *, capture_radius, psis=None, 
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.grid(True, lw=0.3, alpha=0.5)
-    fig.legend(handles=[Line2D([], [], color="#1f77b4", ls="-", label="kinematic-equivalent set (6.4)"),
-                        Line2D([], [], color="#d62728", ls="--",
-                               label="slip-aware set, robot driving straight (w = 0)")],
-               loc="lower center", ncol=2, fontsize=9)
+    handles = [Line2D([], [], color="#1f77b4", ls="-", label="kinematic-equivalent set (6.4)"),
+               Line2D([], [], color="#d62728", ls="--",
+                      label="slip-aware set (capture guaranteed), robot driving straight (w = 0)")]
+    if outer_result is not None:
+        handles.append(Line2D([], [], color="#ff7f0e", ls=":",
+                              label="slip-aware outer set (escape guaranteed outside), w = 0"))
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8)
     fig.suptitle(title or "capture sets: kinematic equivalent vs slip-aware (pursuer's frame)")
     fig.tight_layout(rect=(0, 0.07, 1, 0.95))
     return hjreach.atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi), suffix=".png.tmp")
@@ -151,6 +166,7 @@ def run_slip_aware(out, *, game_name=None, kin_result, speed_mps, friction, v2, 
     timings["validation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     fig = str(plot_both_sets(kin_result, res, out / "sets.png", capture_radius=l,
+                             outer_result=solved["outer"]["result"],
                              title=f"capture sets at {speed_mps:g} m/s on mu = {friction:g}: kinematic "
                                    "equivalent vs slip-aware"))
     timings["figure"] = time.perf_counter() - t0
