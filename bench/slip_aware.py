@@ -66,6 +66,12 @@ _BASE_LO, _BASE_HI = (-1.5, -3.5), (6.0, 3.5)
 _BASE_SPACING = (7.5 / 34, 7.0 / 32)
 
 
+def _out_times(horizon, n=6):
+    """Output times of a tube that may still grow at the horizon (validation then plays the
+    time-dependent value, :mod:`games.play_policy`)."""
+    return [float(t) for t in np.linspace(horizon / n, horizon, n)]
+
+
 def fit_domain(kin, horizon, *, clearance=0.4, grow=0.25, npsi=28, tries=6, lo=_BASE_LO, hi=_BASE_HI,
                spacing=_BASE_SPACING):
     """An ``(x, y)`` domain that holds the kinematic-equivalent tube with room around it.
@@ -81,7 +87,7 @@ def fit_domain(kin, horizon, *, clearance=0.4, grow=0.25, npsi=28, tries=6, lo=_
     for _ in range(tries):
         shape = tuple(int(round((hi[k] - lo[k]) / spacing[k])) + 1 for k in range(2))
         g3 = hjreach.Grid((lo[0], lo[1], 0.0), (hi[0], hi[1], 2 * math.pi), shape + (npsi,), (False, False, True))
-        r = hjreach.solve(g3, kin, kin.target(g3), horizon)
+        r = hjreach.solve(g3, kin, kin.target(g3), horizon, times=_out_times(horizon), keep="all")
         v = np.asarray(r.value)
         low = {(0, "lo"): v[0].min(), (0, "hi"): v[-1].min(), (1, "lo"): v[:, 0].min(), (1, "hi"): v[:, -1].min()}
         short = [key for key, m in low.items() if m < clearance]
@@ -165,10 +171,6 @@ def cmd_refine(args):
     return rows
 
 
-def _kin_solve(game, grid3, horizon):
-    return hjreach.solve(grid3, game, game.target(grid3), horizon)
-
-
 def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed=0, fit=True):
     """The kinematic-equivalent tube and the slip-aware pair (inner: mismatch to the evader,
     outer: mismatch to the pursuer) for the robot at ``speed`` on ``friction``; with ``fit`` the
@@ -192,11 +194,13 @@ def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed
     else:
         grid = default_grid(game, shape)
         g3 = hjreach.Grid(grid.lo[:3], grid.hi[:3], grid.shape[:3], grid.periodic[:3])
-        res3 = _kin_solve(kin, g3, horizon)
+        res3 = hjreach.solve(g3, kin, kin.target(g3), horizon, times=_out_times(horizon), keep="all")
     t0 = time.perf_counter()
-    res = solve_slip_aware(game, grid, horizon)
+    times = _out_times(horizon) if validate else None
+    keep = "all" if validate else "last"
+    res = solve_slip_aware(game, grid, horizon, times=times, keep=keep)
     t4 = time.perf_counter() - t0
-    res_o = solve_slip_aware(outer_game, grid, horizon)
+    res_o = solve_slip_aware(outer_game, grid, horizon, times=times, keep=keep)
     _, s0, _ = slice_at_yaw_rate(res, 0.0)
     _, s1, _ = slice_at_yaw_rate(res_o, 0.0)
     cell3 = float(np.prod(grid.spacing[:3]))
@@ -209,6 +213,7 @@ def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed
                volume_outer_w0=float(np.count_nonzero(s1 <= 0)) * cell3,
                volume_gap_w0=float(np.count_nonzero((s1 <= 0) & (s0 > 0))) * cell3,
                volume_4d=res.volume() * game.w1_max, solve_4d_s=t4, steps_4d=int(res.metadata["steps"]),
+               growth_last_interval=_growth(res), growth_last_interval_kinematic=_growth(res3),
                shape=list(grid.shape), lo=list(grid.lo), hi=list(grid.hi),
                boundary_touch=dict(kinematic=[list(t) for t in res3.boundary_touch()],
                                    inner=[list(t) for t in res.boundary_touch() if t[0] < 3],
@@ -229,6 +234,14 @@ def _both_sets(speed, friction, shape, horizon, validate=True, samples=100, seed
         row["kin_inside_slipping_track"] = [rep.inside["agree"], rep.inside["samples"]]
     print(json.dumps(row), flush=True)
     return row
+
+
+def _growth(res):
+    """Relative change of the set's node count over the last output interval (nan without one)."""
+    if res.values is None or np.ndim(res.values) != res.grid.ndim + 1 or len(res.values) < 2:
+        return math.nan
+    a, b = (np.count_nonzero(np.asarray(v) <= 0) for v in res.values[-2:])
+    return (b - a) / a if a else math.nan
 
 
 def _frac(p):
