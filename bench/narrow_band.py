@@ -97,10 +97,11 @@ def accuracy(dense, band, grid):
     return out
 
 
-def run_case(case, runs, width, integrator="rk3"):
+def run_case(case, runs, width, integrator="rk3", horizon=None):
     import hjreach
 
-    sc, grid, dyn, target, horizon = build(case)
+    sc, grid, dyn, target, horizon0 = build(case)
+    horizon = horizon0 if horizon is None else horizon
     variants = {"dense": None, "band": width}
     settings = {k: hjreach.SolverSettings(scheme="weno5", time_integrator=integrator, narrow_band=w)
                 for k, w in variants.items()}
@@ -184,6 +185,7 @@ def main(argv=None):
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--width", type=int, default=6, help="band half-width in cells")
     ap.add_argument("--scaling", default="", help="comma list of N for the time-vs-N fit")
+    ap.add_argument("--horizon", type=float, default=None, help="override the case's horizon (s)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
     if args.runs < 1:
@@ -194,7 +196,7 @@ def main(argv=None):
     report = {"started": stamp, "load_before": os.getloadavg(), "cpus": os.cpu_count(),
               "note": "machine shared with other processes; compare ratios only", "cases": []}
     for case in [c for c in args.cases.split(",") if c]:
-        rec = run_case(case, args.runs, args.width)
+        rec = run_case(case, args.runs, args.width, horizon=args.horizon)
         report["cases"].append(rec)
         a = rec["accuracy"]
         print(f"{case}: dense {rec['median_s']['dense']:.2f} s, band {rec['median_s']['band']:.2f} s, "

@@ -120,6 +120,59 @@ def test_band_kernel_in_four_dimensions():
     assert bb == pytest.approx(bd, rel=1e-12)
 
 
+def _partial_band_rate(grid, dyn, target, width, tiles=(3, 4, 2), dissipation="global"):
+    """Band rate vs dense rate on the band's nodes, for a band much smaller than the grid
+    (tiles small enough that many of them start and end inside the grid and across the
+    periodic seam)."""
+    settings = hjreach.SolverSettings(dissipation=dissipation)
+    order = internal_order(grid)
+    dense = _Stepper(grid, dyn, settings, "brt", order=order)
+    band = BandStepper(grid, dyn, settings, "brt", order=order, width=width)
+    band.tk, band.ta, band.gap = tiles
+    rng = np.random.default_rng(5)
+    V = dense.to_internal(target) + 0.02 * rng.standard_normal(grid.size)
+    band.start(V, (np.empty_like(V), np.empty_like(V)))
+    inside = band.mask.astype(bool)
+    assert band.tiled and 0.05 < inside.mean() < 0.8 and len(band.tiles) >= 4
+    out_d, out_b = np.empty_like(V), np.full_like(V, np.nan)
+    if dense.fixed_bound:
+        dense.kernel(V, V, out_d, dense.shape, dense.lo, dense.dx, dense.periodic, dense.code, dense._eps(V),
+                     dense.no_range, dense.no_range, dense.params, True, False, 0.0, 0.0, 0.0, dense.kblk,
+                     dense.nblk, dense.alpha_max)
+    else:
+        dense.rate(V, out_d)
+    band.rate(V, out_b)
+    np.testing.assert_allclose(out_b[inside], out_d[inside], rtol=1e-12, atol=1e-12)
+    assert np.isnan(out_b[~inside]).all()  # nothing written off the band
+
+
+def test_tiles_equal_dense_on_the_band_3d():
+    grid, dyn, target = _air3d(23)
+    _partial_band_rate(grid, dyn, target, 5)
+
+
+def test_tiles_equal_dense_on_the_band_local_lf():
+    grid, dyn, target = _air3d(23)
+    _partial_band_rate(grid, dyn, target, 5, dissipation="local")
+
+
+def test_tiles_equal_dense_on_the_band_2d_and_4d(monkeypatch):
+    import hjreach.narrow_band as nb
+    from bench.car4d import DOMAIN, Car4D
+    from bench.car4d import target as car_target
+    from games.presets import get_preset
+
+    sc = get_preset("hc-whole-plane").replace(shape=(41, 37))
+    grid, dyn, target, _ = sc.build()
+    _partial_band_rate(grid, dyn, target, 5)
+    grid = hjreach.Grid(DOMAIN[0], DOMAIN[1], (9, 13, 14, 15), DOMAIN[2])
+    lo, hi = np.array(DOMAIN[0], dtype=float), np.array(DOMAIN[1], dtype=float)
+    small = ball(grid, tuple(lo + 0.45 * (hi - lo)), 0.4 * float(np.min(hi - lo)))
+    assert car_target(grid.coordinates()).shape == grid.shape
+    monkeypatch.setattr(nb, "BAND_METRIC", "l1")  # a cube of 11 cells would cover this small grid
+    _partial_band_rate(grid, Car4D(), small, 5, tiles=(4, 3, 1))
+
+
 def _axis_front(value, periodic):
     """Nodes with an axis neighbour of the other sign (numpy reference)."""
     inside = value <= 0
@@ -136,21 +189,74 @@ def _axis_front(value, periodic):
     return front
 
 
+def _l1_dilation(front, width, periodic):
+    """Nodes within ``width`` cells (L1, index space) of ``front``, by brute force."""
+    out = np.zeros_like(front)
+    pts = np.argwhere(front)
+    idx = np.indices(front.shape)
+    for p in pts:
+        d = np.zeros(front.shape, dtype=int)
+        for k, per in enumerate(periodic):
+            dk = np.abs(idx[k] - p[k])
+            if per:
+                dk = np.minimum(dk, front.shape[k] - dk)
+            d += dk
+        out |= d <= width
+    return out
+
+
 def test_band_is_the_front_dilated_by_the_width():
-    g = hjreach.Grid((-1, -1), (1, 1), (61, 61), periodic=(True, False))
-    V = ball(g, (0.6, 0.0), 0.5)  # crosses the periodic seam of axis 0
+    g = hjreach.Grid((-1, -1), (1, 1), (41, 37), periodic=(True, False))
+    V = ball(g, (0.6, 0.0), 0.4)  # crosses the periodic seam of axis 0
     st = BandStepper(g, ExpandingFront(1.0), hjreach.SolverSettings(), "brt", order=internal_order(g), width=6)
+    assert st.metric == "chebyshev"
     flat = st.to_internal(V)
     st.start(flat, (np.empty_like(flat), np.empty_like(flat)))
-    mask = st.mask.reshape(st.internal_shape).astype(bool)
     front = _axis_front(V, g.periodic)
     # Chebyshev dilation by 6 cells, axis 0 wrapped
     expect = ndimage.maximum_filter1d(front.astype(np.uint8), 13, axis=0, mode="wrap")
     expect = ndimage.maximum_filter1d(expect, 13, axis=1, mode="constant").astype(bool)
-    assert front.any() and np.array_equal(mask, expect)
-    # the segments are exactly the mask's runs along the last axis
+    band = st.band_mask(flat).reshape(st.internal_shape).astype(bool)
+    assert front.any() and np.array_equal(band, expect)
+    # the tiles cover the band; the stepper's mask is exactly the tiles' nodes
+    mask = st.mask.reshape(st.internal_shape).astype(bool)
+    assert np.all(mask[band]) and mask.mean() < 0.9
+    cover = np.zeros_like(mask)
+    for o, k0, k1, r0, r1, b0, b1 in st.tiles:
+        assert o == 0 and (k0, k1) == (0, 1)
+        cover[r0:r1, b0:b1] = True
+    assert np.array_equal(cover, mask)
+    # the segments are exactly the mask's runs along the last axis, with running band positions
     assert st.segs[:, 3].sum() == mask.sum()
-    assert np.all(st.segs[:, 0] == st.segs[:, 1] * 61 + st.segs[:, 2])
+    assert np.all(st.segs[:, 0] == st.segs[:, 1] * 37 + st.segs[:, 2])
+    assert np.array_equal(st.segs[:, 4], np.concatenate(([0], np.cumsum(st.segs[:-1, 3]))))
+
+
+@pytest.mark.parametrize("metric", ["l1", "octagon"])
+def test_l1_band_in_three_dimensions_across_the_seam(monkeypatch, metric):
+    """The other band shapes: the separable L1 distance in 3-D with the periodic axis wrapped
+    (internal order puts it first), against brute force; the octagon is its intersection
+    with the Chebyshev band."""
+    import hjreach.narrow_band as nb
+
+    monkeypatch.setattr(nb, "BAND_METRIC", metric)
+    g = hjreach.Grid((-1, -1, 0), (1, 1, 2 * np.pi), (15, 13, 12), periodic=(False, False, True))
+    x, y, th = g.coordinates()
+    V = np.sqrt((x - 0.2) ** 2 + y ** 2) - 0.45 + 0.3 * np.cos(th)
+    st = BandStepper(g, ExpandingFront(1.0), hjreach.SolverSettings(), "brt", order=internal_order(g), width=5)
+    flat = st.to_internal(V)
+    Vi = flat.reshape(st.internal_shape)
+    per = tuple(bool(p) for p in st.periodic)
+    front = _axis_front(Vi, per)
+    band = st.band_mask(flat).reshape(st.internal_shape).astype(bool)
+    expect = _l1_dilation(front, st.w_1, per)
+    if metric == "octagon":
+        assert st.w_1 == 9  # ceil(sqrt(3) * 5)
+        cube = front.astype(np.uint8)
+        for k, p in enumerate(per):
+            cube = ndimage.maximum_filter1d(cube, 11, axis=k, mode="wrap" if p else "constant")
+        expect &= cube.astype(bool)
+    assert front.any() and np.array_equal(band, expect)
 
 
 # ---------------------------------------------------------------------------- solves
