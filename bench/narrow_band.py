@@ -130,17 +130,52 @@ def run_case(case, runs, width, integrator="rk3", horizon=None):
     return rec
 
 
-def scaling(sizes, width, out_png):
+def hj_ratio(case, horizon, short, med):
+    """hj_reachability on an Air3D case: its jitted solve to ``short`` seconds (compiled
+    first, timed apart), its time per step, and the full-horizon time that many steps take
+    (its step count from its own CFL bound; the step cost does not depend on tau).  The
+    ratios against the medians ``med`` of the hjreach variants."""
+    import dataclasses
+
+    from bench import problems
+    from bench.compare import HJRunner
+
+    n = int(case.split("-")[1])
+    full = problems.problem("air3d", n, "rk3")
+    full = dataclasses.replace(full, horizon=horizon)
+    runner = HJRunner(dataclasses.replace(full, horizon=min(short, horizon)))
+    rec, _ = runner.run()
+    import hj_reachability as hj
+
+    _s, dyn, grid, _v = problems.hj_setup(full)
+    steps_full = problems.hj_steps(full, dyn, grid)
+    per_step = rec["solve_s"] / runner.steps
+    est = per_step * steps_full
+    out = {"hj_reachability_version": getattr(hj, "__version__", "?"), "short_horizon_s": min(short, horizon),
+           "short_steps": runner.steps, "short_solve_s": rec["solve_s"], "compile_s": runner.compile_s,
+           "per_step_s": per_step, "full_steps": steps_full, "full_estimate_s": est,
+           "measured_full": short >= horizon,
+           "ratio_vs_dense": est / med["dense"], "ratio_vs_band": est / med["band"]}
+    print(f"  {case} hj_reachability: {rec['solve_s']:.2f} s for {runner.steps} steps -> "
+          f"{est:.1f} s for {steps_full} steps; x{out['ratio_vs_band']:.1f} the band, "
+          f"x{out['ratio_vs_dense']:.1f} dense", flush=True)
+    return out
+
+
+def scaling(sizes, width, out_png, known=None):
     import hjreach
 
     rows = []
     for n in sizes:
+        if known and n in known:  # a case of this run already measured it
+            rows.append(known[n])
+            continue
         _sc, grid, dyn, target, horizon = build(f"air3d-{n}")
         row = {"n": n}
         for k, w in (("dense", None), ("band", width)):
             s = hjreach.SolverSettings(narrow_band=w)
             hjreach.solve(grid, dyn, target, 1e-3, settings=s)  # compile
-            r = hjreach.solve(grid, dyn, target, horizon, settings=s)
+            r = hjreach.solve(grid, dyn, target, horizon, settings=s, hitting_time=True)
             row[k] = r.metadata["wall_time_s"]
             row[f"{k}_steps"] = r.metadata["steps"]
             print(f"  scaling n={n} {k}: {row[k]:.2f} s", flush=True)
@@ -186,6 +221,10 @@ def main(argv=None):
     ap.add_argument("--width", type=int, default=6, help="band half-width in cells")
     ap.add_argument("--scaling", default="", help="comma list of N for the time-vs-N fit")
     ap.add_argument("--horizon", type=float, default=None, help="override the case's horizon (s)")
+    ap.add_argument("--hj", type=float, default=None, metavar="SECONDS",
+                    help="also time hj_reachability on the air3d cases, to this horizon (its per-step time "
+                         "gives the full-horizon estimate)")
+    ap.add_argument("--metric", default=None, help="band shape: chebyshev, l1, octagon (default: the module's)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
     if args.runs < 1:
@@ -195,9 +234,22 @@ def main(argv=None):
     path = Path(args.out) if args.out else OUT / f"narrow_band-{stamp}.json"
     report = {"started": stamp, "load_before": os.getloadavg(), "cpus": os.cpu_count(),
               "note": "machine shared with other processes; compare ratios only", "cases": []}
+    if args.metric:
+        import hjreach.narrow_band as nb
+
+        nb.BAND_METRIC = args.metric
+        report["metric"] = args.metric
+    known = {}
     for case in [c for c in args.cases.split(",") if c]:
         rec = run_case(case, args.runs, args.width, horizon=args.horizon)
         report["cases"].append(rec)
+        if case.startswith("air3d-") and args.horizon is None:
+            known[int(case.split("-")[1])] = {"n": int(case.split("-")[1]), "dense": rec["median_s"]["dense"],
+                                              "band": rec["median_s"]["band"], "dense_steps": rec["steps"]["dense"],
+                                              "band_steps": rec["steps"]["band"], "from_case": True}
+        if args.hj and case.startswith("air3d-"):
+            rec["hj_reachability"] = hj_ratio(case, rec["horizon"], args.hj, rec["median_s"])
+            _write(report, path)
         a = rec["accuracy"]
         print(f"{case}: dense {rec['median_s']['dense']:.2f} s, band {rec['median_s']['band']:.2f} s, "
               f"ratio {rec['ratio']:.2f}x, band share {rec['narrow_band']['band_share_mean']:.3f}, "
@@ -206,7 +258,7 @@ def main(argv=None):
         _write(report, path)
     if args.scaling:
         sizes = [int(n) for n in args.scaling.split(",")]
-        report["scaling"] = scaling(sizes, args.width, OUT / "narrow_band_scaling.png")
+        report["scaling"] = scaling(sizes, args.width, OUT / "narrow_band_scaling.png", known)
         print(f"scaling exponents: {report['scaling']['exponents']}", flush=True)
         _write(report, path)
     print(f"wrote {path}")
