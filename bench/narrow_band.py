@@ -90,8 +90,12 @@ def accuracy(dense, band, grid):
         fd, fb = np.isfinite(dense.hit_time), np.isfinite(band.hit_time)
         both = fd & fb
         d = np.abs(dense.hit_time[both] - band.hit_time[both])
+        dt = dense.metadata["dt_max"]
         out.update(hit_max_diff=float(d.max()) if d.size else 0.0,
                    hit_median_diff=float(np.median(d)) if d.size else 0.0,
+                   hit_p99_diff=float(np.percentile(d, 99)) if d.size else 0.0,
+                   hit_within_3dt=float(np.mean(d <= 3 * dt)) if d.size else 1.0,
+                   hit_max_diff_far=float(d[far[both]].max()) if np.any(far[both]) else 0.0,
                    hit_finite_mismatch=int(np.count_nonzero(fd != fb)),
                    dt_max=dense.metadata["dt_max"])
     return out
@@ -254,7 +258,9 @@ def main(argv=None):
         print(f"{case}: dense {rec['median_s']['dense']:.2f} s, band {rec['median_s']['band']:.2f} s, "
               f"ratio {rec['ratio']:.2f}x, band share {rec['narrow_band']['band_share_mean']:.3f}, "
               f"sign {a['sign_agreement']:.7f} (far {a['sign_agreement_far']:.7f}), "
-              f"volume {a['volume_rel_diff']:+.2e}, hit max {a.get('hit_max_diff', float('nan')):.3g} s", flush=True)
+              f"volume {a['volume_rel_diff']:+.2e}, hit max {a.get('hit_max_diff', float('nan')):.3g} s "
+              f"(p99 {a.get('hit_p99_diff', float('nan')):.3g} s, within 3 dt {a.get('hit_within_3dt', float('nan')):.5f})",
+              flush=True)
         _write(report, path)
     if args.scaling:
         sizes = [int(n) for n in args.scaling.split(",")]

@@ -7,40 +7,67 @@ whose sign differs from one of its axis neighbours, and every stage updates only
 (Adalsteinsson & Sethian 1995; Peng, Merriman, Osher, Zhao & Kang 1999 use a band in
 distance; a band in cells needs no signed-distance re-initialisation).
 
+Band shape
+    ``BAND_METRIC`` (module constant, default ``"chebyshev"``): the band is the front
+    dilated by a cube of half-width ``W`` ("chebyshev"), by the cross-polytope of L1
+    radius ``W`` ("l1"), or by their intersection with L1 radius ``ceil(sqrt(d) W)``
+    ("octagon", which still contains the Euclidean ball of radius ``W``).  The L1 shapes
+    hold fewer nodes (Air3D 101^3: 28 % against 43 % at W = 6-7) but keep less distance
+    between the front and the frozen values along the diagonals, and in the tests the
+    error at the front is then far larger (a translating disc, 61^2: 0.4 cells with the
+    octagon at W = 12 against the dense error with the cube), so the cube is the default.
 Band edge
     Nodes outside the band are *frozen*: they keep the value they had when they left the
     band (at the start: the target, with the obstacle applied).  Stencils at the band's
     edge read those frozen values.
 Rebuild
-    The front moves at most one cell per step along any axis: the step is
-    ``cfl / sum_i(max alpha_i / dx_i)`` with ``cfl <= 1`` and the maximum taken over the
-    band, which holds the front.  The band is rebuilt every ``W - h - 1`` steps (``h`` the
-    scheme's stencil half-width: 3 for WENO5), so the front is always at least ``h + 1``
-    cells inside it.  A new part of the set can only appear next to the old one (the set a
-    step later lies within one step's reach of the set before), so nothing is missed.
+    The front moves, per step, at most ``dt max_i(alpha_i / dx_i)`` cells in Chebyshev
+    distance and ``dt sum_i(alpha_i / dx_i)`` (the CFL bound, at most ``cfl``) in L1
+    distance, with the ``alpha_i`` maximised over the band, which holds the front.  The
+    solver adds these up after every step and rebuilds the band before the next step could
+    take the front past ``W - h - 1`` cells from where it was at the last rebuild (``h`` the
+    scheme's stencil half-width: 3 for WENO5), in each distance the band's shape uses; so
+    the front is always at least ``h + 1`` cells inside it.  (Air3D: about 0.33 cells per
+    step in Chebyshev distance, so a 6-cell band is rebuilt every 6 steps.)  A new part of
+    the set can only appear next to the old one (the set a step later lies within one
+    step's reach of the set before), so nothing is missed.  A rebuild marks the front on
+    the old band, dilates it with separable passes over a byte array of the grid's size and
+    cuts the result into tiles.
+Kernel
+    WENO5 in 2-D and up: the band is covered by *tiles* (``TILE_PLANES`` planes along the
+    sweep axis K times ``TILE_LINES`` lines along A times the band's interval along the
+    contiguous axis B, intervals closer than ``TILE_GAP`` nodes merged), and each tile is
+    run by the dense kernel's work unit (:mod:`hjreach.kernels`): every WENO5 interface
+    along B, A and K computed once for the nodes on both sides, the rings started afresh
+    at each tile.  Every node of a tile is updated, so the band that is updated (and
+    reported: ``band_share_*``) is the tiles' cover, a superset of the dilated front.
+    Other schemes, and 1-D: line segments with node-by-node stencils across lines.
 CFL bound and dissipation
     ``max alpha_i`` (and, for local Lax-Friedrichs or bounds that depend on the costate,
-    the derivative ranges) are taken over the band only.
+    the derivative ranges) are taken over the band only; for bounds that depend on ``x``
+    only they are measured at the first step after a rebuild and the untracked kernel runs
+    until the next one.
 Accuracy
     The zero level set is the dense solve's to within the scheme's error when the band is
     wide enough; a narrow band feeds its frozen (stale) values into the band at its
-    trailing edge.  Under transport the error they carry stays at their own level of V,
-    but the dissipation spreads it a few cells: in the tests (a translating disc, 61^2,
-    WENO5) a 7-cell band keeps every sign away from the front but has 40 times the dense
-    error right at the front (0.06 cells), a 12-cell band the dense error.
+    edges.  Under transport the error they carry stays at their own level of V, but the
+    dissipation spreads it a few cells: in the tests (a translating disc, 61^2, WENO5) a
+    7-cell band keeps every sign away from the front but has about 50 times the dense error
+    right at the front (0.08 cells), a 12-cell band the dense error.
 Values away from the front
     At the end the nodes outside the band are *clamped*: set to ``-c`` inside (``V <= 0``)
     and ``+c`` outside, ``c`` the largest ``|V|`` over the band.  Their sign is the dense
     solve's; their magnitude is not the dense value function.  The result's metadata
-    carries ``narrow_band`` (width, rebuilds, band share of the grid, ``clamp_value``), and
-    the layers that read values as numbers (comparison of two value functions, export of
-    the value at a state) refuse or warn.  The first-hitting-time map is exact where it is
-    finite: a node's time is recorded when the front crosses it, inside the band.
+    carries ``narrow_band`` (width, shape, rebuilds, band share of the grid,
+    ``clamp_value``), and the layers that read values as numbers (comparison of two value
+    functions, export of the value at a state) refuse or warn.  The first-hitting-time map
+    is exact where it is finite: a node's time is recorded when the front crosses it,
+    inside the band.
 
-Cost: each stage costs about the band's node count times the per-node cost of the band
-kernel (every axis but the contiguous one uses node-by-node WENO5 from seven lines, about
-1.3-1.6 times the dense kernel's cost per node), plus a rebuild (a few passes over a byte
-array of the grid's size) every ``W - h - 1`` steps.
+Cost: each stage costs about the tiles' node count times the per-node cost of the tile
+kernel (the dense kernel's, plus the rings' restart at each tile and shorter lines), plus
+a rebuild every few steps.  The tile buffers are those of one dense work unit; the
+rebuild needs three byte arrays of the grid's size.
 """
 from __future__ import annotations
 
