@@ -184,6 +184,12 @@ def scaling(sizes, width, out_png, known=None):
             row[f"{k}_steps"] = r.metadata["steps"]
             print(f"  scaling n={n} {k}: {row[k]:.2f} s", flush=True)
         rows.append(row)
+    return fit_and_plot(rows, width, out_png)
+
+
+def fit_and_plot(rows, width, out_png):
+    """Fit ``time ~ N^p`` for dense and band (least squares in log-log) and draw the PNG."""
+    rows = sorted(rows, key=lambda r: r["n"])
     ns = np.array([r["n"] for r in rows], dtype=float)
     fit = {}
     for k in ("dense", "band"):
@@ -212,6 +218,23 @@ def scaling(sizes, width, out_png, known=None):
     return {"rows": rows, "exponents": fit, "png": str(out_png)}
 
 
+def rows_from(files):
+    """The air3d time-vs-N rows of earlier records (scaling rows and air3d cases at the full
+    horizon), the later file winning for a repeated N."""
+    rows = {}
+    for f in files:
+        rep = json.loads(Path(f).read_text())
+        for c in rep.get("cases", []):
+            if c["case"].startswith("air3d-") and abs(c["horizon"] - 2.8) < 1e-9:
+                n = c["shape"][0]
+                rows[n] = {"n": n, "dense": c["median_s"]["dense"], "band": c["median_s"]["band"],
+                           "dense_steps": c["steps"]["dense"], "band_steps": c["steps"]["band"], "from_case": True,
+                           "file": str(f)}
+        for r in (rep.get("scaling") or {}).get("rows", []):
+            rows.setdefault(r["n"], dict(r, file=str(f)))
+    return list(rows.values())
+
+
 def _write(report, path):
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(report, indent=2, default=float))
@@ -229,11 +252,19 @@ def main(argv=None):
                     help="also time hj_reachability on the air3d cases, to this horizon (its per-step time "
                          "gives the full-horizon estimate)")
     ap.add_argument("--metric", default=None, help="band shape: chebyshev, l1, octagon (default: the module's)")
+    ap.add_argument("--fit", default=None, metavar="JSON,JSON",
+                    help="only fit and plot time vs N from earlier records (air3d cases and scaling rows)")
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error("--runs must be >= 1")
     OUT.mkdir(parents=True, exist_ok=True)
+    if args.fit:
+        res = fit_and_plot(rows_from(args.fit.split(",")), args.width, OUT / "narrow_band_scaling.png")
+        for r in sorted(res["rows"], key=lambda r: r["n"]):
+            print(f"  N={r['n']}: dense {r['dense']:.2f} s, band {r['band']:.2f} s, ratio {r['dense'] / r['band']:.2f}x")
+        print(f"exponents: {res['exponents']}  -> {res['png']}")
+        return 0
     stamp = time.strftime("%Y%m%d-%H%M%S")
     path = Path(args.out) if args.out else OUT / f"narrow_band-{stamp}.json"
     report = {"started": stamp, "load_before": os.getloadavg(), "cpus": os.cpu_count(),
