@@ -7,42 +7,71 @@ whose sign differs from one of its axis neighbours, and every stage updates only
 (Adalsteinsson & Sethian 1995; Peng, Merriman, Osher, Zhao & Kang 1999 use a band in
 distance; a band in cells needs no signed-distance re-initialisation).
 
+Band shape
+    ``BAND_METRIC`` (module constant, default ``"chebyshev"``): the band is the front
+    dilated by a cube of half-width ``W`` ("chebyshev"), by the cross-polytope of L1
+    radius ``W`` ("l1"), or by their intersection with L1 radius ``ceil(sqrt(d) W)``
+    ("octagon", which still contains the Euclidean ball of radius ``W``).  The L1 shapes
+    hold fewer nodes (Air3D 101^3: 28 % against 43 % at W = 6-7) but keep less distance
+    between the front and the frozen values along the diagonals, and in the tests the
+    error at the front is then far larger (a translating disc, 61^2: 0.4 cells with the
+    octagon at W = 12 against the dense error with the cube), so the cube is the default.
 Band edge
     Nodes outside the band are *frozen*: they keep the value they had when they left the
     band (at the start: the target, with the obstacle applied).  Stencils at the band's
     edge read those frozen values.
 Rebuild
-    The front moves at most one cell per step along any axis: the step is
-    ``cfl / sum_i(max alpha_i / dx_i)`` with ``cfl <= 1`` and the maximum taken over the
-    band, which holds the front.  The band is rebuilt every ``W - h - 1`` steps (``h`` the
-    scheme's stencil half-width: 3 for WENO5), so the front is always at least ``h + 1``
-    cells inside it.  A new part of the set can only appear next to the old one (the set a
-    step later lies within one step's reach of the set before), so nothing is missed.
+    The front moves, per step, at most ``dt max_i(alpha_i / dx_i)`` cells in Chebyshev
+    distance and ``dt sum_i(alpha_i / dx_i)`` (the CFL bound, at most ``cfl``) in L1
+    distance, with the ``alpha_i`` maximised over the band, which holds the front.  The
+    solver adds these up after every step and rebuilds the band before the next step could
+    take the front past ``W - h - 1`` cells from where it was at the last rebuild (``h`` the
+    scheme's stencil half-width: 3 for WENO5), in each distance the band's shape uses; so
+    the front is always at least ``h + 1`` cells inside it.  (Air3D: about 0.33 cells per
+    step in Chebyshev distance, so a 6-cell band is rebuilt every 6 steps.)  A new part of
+    the set can only appear next to the old one (the set a step later lies within one
+    step's reach of the set before), so nothing is missed.  A rebuild marks the front on
+    the old band, dilates it with separable passes over a byte array of the grid's size and
+    cuts the result into tiles.
+Kernel
+    WENO5 in 2-D and up: the band is covered by *tiles* (``TILE_PLANES`` planes along the
+    sweep axis K times ``TILE_LINES`` lines along A times the band's interval along the
+    contiguous axis B, intervals closer than ``TILE_GAP`` nodes merged), and each tile is
+    run by the dense kernel's work unit (:mod:`hjreach.kernels`): every WENO5 interface
+    along B, A and K computed once for the nodes on both sides, the rings started afresh
+    at each tile.  Every node of a tile is updated, so the band that is updated (and
+    reported: ``band_share_*``) is the tiles' cover, a superset of the dilated front.
+    Other schemes, and 1-D: line segments with node-by-node stencils across lines.
 CFL bound and dissipation
     ``max alpha_i`` (and, for local Lax-Friedrichs or bounds that depend on the costate,
-    the derivative ranges) are taken over the band only.
+    the derivative ranges) are taken over the band only; for bounds that depend on ``x``
+    only they are measured at the first step after a rebuild and the untracked kernel runs
+    until the next one.
 Accuracy
     The zero level set is the dense solve's to within the scheme's error when the band is
     wide enough; a narrow band feeds its frozen (stale) values into the band at its
-    trailing edge.  Under transport the error they carry stays at their own level of V,
-    but the dissipation spreads it a few cells: in the tests (a translating disc, 61^2,
-    WENO5) a 7-cell band keeps every sign away from the front but has 40 times the dense
-    error right at the front (0.06 cells), a 12-cell band the dense error.
+    edges.  Under transport the error they carry stays at their own level of V, but the
+    dissipation spreads it a few cells: in the tests (a translating disc, 61^2, WENO5) a
+    7-cell band keeps every sign away from the front but has about 50 times the dense error
+    right at the front (0.08 cells), a 12-cell band the dense error.
 Values away from the front
     At the end the nodes outside the band are *clamped*: set to ``-c`` inside (``V <= 0``)
     and ``+c`` outside, ``c`` the largest ``|V|`` over the band.  Their sign is the dense
     solve's; their magnitude is not the dense value function.  The result's metadata
-    carries ``narrow_band`` (width, rebuilds, band share of the grid, ``clamp_value``), and
-    the layers that read values as numbers (comparison of two value functions, export of
-    the value at a state) refuse or warn.  The first-hitting-time map is exact where it is
-    finite: a node's time is recorded when the front crosses it, inside the band.
+    carries ``narrow_band`` (width, shape, rebuilds, band share of the grid,
+    ``clamp_value``), and the layers that read values as numbers (comparison of two value
+    functions, export of the value at a state) refuse or warn.  The first-hitting-time map
+    is exact where it is finite: a node's time is recorded when the front crosses it,
+    inside the band.
 
-Cost: each stage costs about the band's node count times the per-node cost of the band
-kernel (every axis but the contiguous one uses node-by-node WENO5 from seven lines, about
-1.3-1.6 times the dense kernel's cost per node), plus a rebuild (a few passes over a byte
-array of the grid's size) every ``W - h - 1`` steps.
+Cost: each stage costs about the tiles' node count times the per-node cost of the tile
+kernel (the dense kernel's, plus the rings' restart at each tile and shorter lines), plus
+a rebuild every few steps.  The tile buffers are those of one dense work unit; the
+rebuild needs three byte arrays of the grid's size.
 """
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
@@ -59,6 +88,15 @@ __all__ = ["DEFAULT_WIDTH", "BandStepper", "band_kernel", "is_narrow_band", "min
 
 #: Band half-width in cells used when ``--narrow-band`` is given without a value.
 DEFAULT_WIDTH = 10
+#: Tile size of the WENO5 band kernel: planes along K, lines along A; B intervals of a tile
+#: closer than ``TILE_GAP`` nodes are merged.
+TILE_PLANES, TILE_LINES, TILE_GAP = 8, 8, 6
+#: The band's shape around each front node (index space): "chebyshev" (a cube of half-width
+#: W), "l1" (a cross-polytope of radius W) or "octagon" (their intersection with the L1
+#: radius sqrt(ndim) W: contains the Euclidean ball of radius W).
+BAND_METRIC = "chebyshev"
+#: Widths beyond this many cells are measured as this many (the distances are uint8).
+MAX_DISTANCE_WIDTH = 254
 
 
 def min_width(scheme):
@@ -170,6 +208,194 @@ def band_kernel(ham, pb, order, *, weno=True, dmode=0):
     return load_generated_module(f"band{len(order)}d_{tag}", src, deps).band_stage
 
 
+_TILE_HEADER = '''"""Generated by hjreach (kernel version {version}): narrow-band tile stage kernel for
+{ham_mod}.{ham_name} in {ndim} dimension(s), internal axis order {order}, WENO5, dissipation
+{variant}.  Safe to delete; it is regenerated."""
+import numpy as np
+from numba import njit, prange
+from hjreach.stencils import pad_segment, line_weno, rows_weno, diff_row, rows_interface, _U
+from {ham_mod} import {ham_name} as _ham
+from {pb_mod} import {pb_name} as _pb
+'''
+
+
+def _tile_source(ham, pb, order, dmode, track=True):
+    """The dense WENO5 kernel's work unit (:mod:`hjreach.kernels`: interfaces shared along
+    the line, across lines along A and across planes along K) on a *tile*: planes
+    ``k0 .. k1 - 1`` along K times lines ``r0 .. r1 - 1`` along A times the nodes
+    ``b0 .. b1 - 1`` of each line, for one index ``o`` of the axes before K."""
+    ndim = len(order)
+    B = ndim - 1
+    A = ndim - 2
+    K = ndim - 3 if ndim >= 3 else None
+    P = list(range(ndim - 3)) if ndim >= 3 else []
+    plane_axes = [] if K is None else list(range(ndim - 2))
+    L = ["", "", '@njit(cache=True, parallel=True, error_model="numpy")',
+         "def tile_stage(v, y0, out, tiles, chunks, shape, lo, dx, periodic, scheme, eps, plo, phi, params,",
+         "               clamp, combine, dt, a, b, alpha_max, ta):"]
+    pro = [f"nB = shape[{B}]"]
+    for k in range(ndim):
+        pro.append(f"lo{k} = lo[{k}]; dx{k} = dx[{k}]; n{k} = shape[{k}]; plo{k} = plo[{k}]; phi{k} = phi[{k}]; "
+                   f"inv{k} = 1.0 / dx[{k}]; eps{k} = eps[{k}]; per{k} = periodic[{k}]")
+    pro.append(f"nA = shape[{A}]")
+    pro.append("sA = nB")
+    if plane_axes:
+        pro.append(f"s{plane_axes[-1]} = nA * nB")
+        for k in reversed(plane_axes[:-1]):
+            pro.append(f"s{k} = s{k + 1} * n{k + 1}")
+    if P:
+        pro.append(f"q{P[-1]} = 1")
+        for k in reversed(P[:-1]):
+            pro.append(f"q{k} = q{k + 1} * n{k + 1}")
+    pro.append("nK = 1" if K is None else f"nK = n{K}")
+    pro.append("for c in prange(chunks.shape[0] - 1):")
+    L += _indent(pro, 4)
+    u = ["w = np.empty(nB + 6)", "dd = np.empty(nB + 5)", "Ls = np.empty(nB + 1)", "Rs = np.empty(nB + 1)",
+         "LA = np.empty(2 * nB)", "RA = np.empty(nB)", "DR = np.empty(5 * nB)",
+         "gbuf = np.empty(7 * nB, v.dtype)", f"LO = np.empty({max(1, len(P))} * nB)",
+         f"RO = np.empty({max(1, len(P))} * nB)", f"AL = np.empty({ndim} * nB)"]
+    if K is not None:
+        u += ["DK = np.empty(5 * ta * nB)", "LK = np.empty(2 * ta * nB)", "RK = np.empty(nB)"]
+    if track:
+        u += [f"m{k} = 0.0" for k in range(ndim)]
+    t = ["o = tiles[t, 0]", "k0 = tiles[t, 1]", "k1 = tiles[t, 2]", "r0 = tiles[t, 3]", "r1 = tiles[t, 4]",
+         "b0 = tiles[t, 5]", "m = tiles[t, 6] - b0", "nr = r1 - r0"]
+    for k in P:
+        t += [f"i{k} = (o // q{k}) % n{k}", f"x{k} = lo{k} + i{k} * dx{k}"]
+    t.append("pbase = " + " + ".join([f"i{k} * s{k}" for k in P] + ["0"]) + " + b0")
+    ks = "nr * nB"
+    if K is not None:
+        t += ["for r in range(r0, r1):",
+              "    rk = (r - r0) * nB",
+              "    for j in range(k0 - 3, k0 + 2):",
+              f"        diff_row(v, gbuf, pbase + r * sA, s{K}, j, nK, per{K}, m, inv{K}, DK, "
+              f"((j + 15) % 5) * {ks} + rk)",
+              f"    rows_interface(DK, ((k0 + 12) % 5) * {ks} + rk, ((k0 + 13) % 5) * {ks} + rk, "
+              f"((k0 + 14) % 5) * {ks} + rk,",
+              f"                   ((k0 + 15) % 5) * {ks} + rk, ((k0 + 16) % 5) * {ks} + rk, m, eps{K}, "
+              f"RK, 0, LK, (k0 & 1) * {ks} + rk)"]
+    plane = []
+    if K is not None:
+        plane += [f"x{K} = lo{K} + iK * dx{K}", f"obase = pbase + iK * s{K}", "kcur = (iK & 1) * nr * nB"]
+    else:
+        plane += ["obase = pbase"]
+    plane += ["for j in range(r0 - 3, r0 + 2):",
+              f"    diff_row(v, gbuf, obase, sA, j, nA, per{A}, m, inv{A}, DR, ((j + 15) % 5) * nB)",
+              "rows_interface(DR, ((r0 + 12) % 5) * nB, ((r0 + 13) % 5) * nB, ((r0 + 14) % 5) * nB,",
+              f"               ((r0 + 15) % 5) * nB, ((r0 + 16) % 5) * nB, m, eps{A}, RA, 0, LA, (r0 & 1) * nB)"]
+    row = ["rb = obase + r * sA", "rk = (r - r0) * nB", "cur = (r & 1) * nB", f"x{A} = lo{A} + r * dx{A}",
+           f"pad_segment(v, rb - b0, nB, b0, m, per{B}, w)",
+           f"line_weno(w, m, inv{B}, eps{B}, dd, Ls, Rs)",
+           f"diff_row(v, gbuf, obase, sA, r + 2, nA, per{A}, m, inv{A}, DR, ((r + 17) % 5) * nB)",
+           "rows_interface(DR, ((r + 13) % 5) * nB, ((r + 14) % 5) * nB, ((r + 15) % 5) * nB,",
+           f"               ((r + 16) % 5) * nB, ((r + 17) % 5) * nB, m, eps{A}, RA, 0, LA, ((r + 1) & 1) * nB)"]
+    if K is not None:
+        row += [f"diff_row(v, gbuf, pbase + r * sA, s{K}, iK + 2, nK, per{K}, m, inv{K}, DK, "
+                f"((iK + 17) % 5) * {ks} + rk)",
+                f"rows_interface(DK, ((iK + 13) % 5) * {ks} + rk, ((iK + 14) % 5) * {ks} + rk, "
+                f"((iK + 15) % 5) * {ks} + rk,",
+                f"               ((iK + 16) % 5) * {ks} + rk, ((iK + 17) % 5) * {ks} + rk, m, eps{K}, RK, 0, "
+                f"LK, ((iK + 1) & 1) * {ks} + rk)"]
+    for j, k in enumerate(P):
+        row.append(f"rows_weno(v, gbuf, rb - i{k} * s{k}, s{k}, i{k}, n{k}, per{k}, m, inv{k}, eps{k}, "
+                   f"LO, {j} * nB, RO, {j} * nB)")
+    left = {B: "Ls[i]", A: "LA[_U(cur + i)]"}
+    right = {B: "Rs[i + 1]", A: "RA[i]"}
+    if K is not None:
+        left[K] = "LK[_U(kcur + rk + i)]"
+        right[K] = "RK[i]"
+    for j, k in enumerate(P):
+        left[k] = f"LO[_U({j} * nB + i)]"
+        right[k] = f"RO[_U({j} * nB + i)]"
+    row += node_loop_lines(order, dmode, track, left, right, "rb", f"(b0 + i) * dx{B}", "m")
+    plane += ["for r in range(r0, r1):"] + _indent(row, 4)
+    t += ["for iK in range(k0, k1):"] + _indent(plane, 4)
+    u += ["for t in range(chunks[c], chunks[c + 1]):"] + _indent(t, 4)
+    if track:
+        u += [f"alpha_max[c, {k}] = m{k}" for k in range(ndim)]
+    L += _indent(u, 8)
+    head = _TILE_HEADER.format(version=KERNEL_VERSION, ham_mod=ham.__module__, ham_name=ham.__name__,
+                               pb_mod=pb.__module__, pb_name=pb.__name__, ndim=ndim, order=tuple(order),
+                               variant=Dissipation(dmode).label + (", tracked" if track else ", fixed")
+                               + " CFL bound")
+    return head + "\n".join(L) + "\n"
+
+
+def tile_kernel(ham, pb, order, *, dmode=0, track=True):
+    """The generated WENO5 tile stage kernel (2-D and up): the dense kernel's work unit on
+    the band's tiles; ``track``: record the largest ``alpha_i`` per work unit (always for
+    local dissipation)."""
+    _check_kernel_function(ham, "hamiltonian")
+    _check_kernel_function(pb, "partial_bounds")
+    order = tuple(int(k) for k in order)
+    if len(order) < 2:
+        raise InputError(f"the tile kernel needs 2 or more dimensions, got {len(order)}")
+    dmode = Dissipation(dmode)
+    track = bool(track) or dmode != Dissipation.GLOBAL
+    src = _tile_source(ham, pb, order, dmode, track)
+    deps = (source_hash(ham.py_func), source_hash(pb.py_func), source_hash(stencils))
+    tag = "".join(str(k) for k in order) + str(int(dmode)) + ("t" if track else "f")
+    return load_generated_module(f"tile{len(order)}d_{tag}", src, deps).tile_stage
+
+
+@njit(cache=True, parallel=True)
+def _tile_cover(mask, nO, nK, nA, nB, tk, ta, gap, counts, out, cover):
+    """Tiles of the band: the (K, A) plane of each index ``o`` of the axes before K cut into
+    blocks of ``tk x ta`` lines; per block, the B intervals where any of its lines is in
+    ``mask``, intervals closer than ``gap`` nodes merged.  First call (``out`` empty):
+    ``counts[blk]`` = number of intervals; second call: rows ``(o, k0, k1, r0, r1, b0, b1)``
+    written from ``counts[blk]`` on, and ``cover`` (the tiles' nodes) set to 1."""
+    nkb = (nK + tk - 1) // tk
+    nab = (nA + ta - 1) // ta
+    fill = out.shape[0] > 0
+    for blk in prange(nO * nkb * nab):
+        o = blk // (nkb * nab)
+        kb = (blk // nab) % nkb
+        ab = blk % nab
+        k0 = kb * tk
+        k1 = min(nK, k0 + tk)
+        r0 = ab * ta
+        r1 = min(nA, r0 + ta)
+        any_b = np.zeros(nB, np.uint8)
+        for iK in range(k0, k1):
+            for r in range(r0, r1):
+                base = ((o * nK + iK) * nA + r) * nB
+                for i in range(nB):
+                    any_b[i] |= mask[base + i]
+        cnt = 0
+        row = counts[blk] if fill else 0
+        i = 0
+        while i < nB:
+            if any_b[i]:
+                j = i
+                last = i
+                while j < nB and j - last <= gap:
+                    if any_b[j]:
+                        last = j
+                    j += 1
+                b0, b1 = i, last + 1
+                if fill:
+                    out[row, 0] = o
+                    out[row, 1] = k0
+                    out[row, 2] = k1
+                    out[row, 3] = r0
+                    out[row, 4] = r1
+                    out[row, 5] = b0
+                    out[row, 6] = b1
+                    row += 1
+                    for iK in range(k0, k1):
+                        for r in range(r0, r1):
+                            base = ((o * nK + iK) * nA + r) * nB
+                            for q in range(b0, b1):
+                                cover[base + q] = 1
+                cnt += 1
+                i = last + 1
+            else:
+                i += 1
+        if not fill:
+            counts[blk] = cnt
+
+
 # ---------------------------------------------------------------------------- band bookkeeping
 # A band is a list of line segments, one row per segment: (flat index of its first node,
 # line index, index of its first node along the last axis, node count), int64.  ``chunks``
@@ -257,23 +483,34 @@ def _dilate_axis(src, dst, n, s, outer, width, periodic):
                     dst[j] = 1
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _runs(mask, nB):
-    """The runs of 1s of ``mask`` along each line of ``nB`` nodes, as band rows."""
+    """The runs of 1s of ``mask`` along each line of ``nB`` nodes, as band rows (with their
+    band positions: the running node count)."""
     nlines = mask.size // nB
-    count = 0
-    for line in range(nlines):
+    counts = np.zeros(nlines + 1, np.int64)
+    nodes = np.zeros(nlines + 1, np.int64)
+    for line in prange(nlines):
         base = line * nB
         prev = 0
+        c = 0
+        t = 0
         for i in range(nB):
-            m = mask[base + i]
-            if m and not prev:
-                count += 1
-            prev = m
-    segs = np.empty((count, 4), np.int64)
-    r = 0
+            mm = mask[base + i]
+            if mm and not prev:
+                c += 1
+            t += mm
+            prev = mm
+        counts[line + 1] = c
+        nodes[line + 1] = t
     for line in range(nlines):
+        counts[line + 1] += counts[line]
+        nodes[line + 1] += nodes[line]
+    segs = np.empty((counts[nlines], 5), np.int64)
+    for line in prange(nlines):
         base = line * nB
+        r = counts[line]
+        p = nodes[line]
         i = 0
         while i < nB:
             if mask[base + i]:
@@ -284,11 +521,89 @@ def _runs(mask, nB):
                 segs[r, 1] = line
                 segs[r, 2] = i
                 segs[r, 3] = j - i
+                segs[r, 4] = p
+                p += j - i
                 r += 1
                 i = j
             else:
                 i += 1
     return segs
+
+
+@njit(cache=True, parallel=True)
+def _dist_last(mark, out, nB, width, periodic):
+    """``out`` = distance (in cells) along the last axis to the nearest marked node, capped
+    at ``width + 1``; wrapped if ``periodic``."""
+    cap = width + 1
+    w = min(width, nB)
+    for line in prange(mark.size // nB):
+        base = line * nB
+        dist = cap
+        if periodic:
+            for i in range(nB - w, nB):
+                dist = 0 if mark[base + i] else min(dist + 1, cap)
+        for i in range(nB):
+            dist = 0 if mark[base + i] else min(dist + 1, cap)
+            out[base + i] = dist
+        dist = cap
+        if periodic:
+            for i in range(w - 1, -1, -1):
+                dist = 0 if mark[base + i] else min(dist + 1, cap)
+        for i in range(nB - 1, -1, -1):
+            dist = 0 if mark[base + i] else min(dist + 1, cap)
+            if dist < out[base + i]:
+                out[base + i] = dist
+
+
+@njit(cache=True, parallel=True)
+def _dist_axis(d, n, s, outer, width, periodic):
+    """One pass of the separable L1 (city-block) distance, in place, along an axis of length
+    ``n`` and stride ``s`` (the array seen as ``(outer, n, s)``), wrapped if ``periodic``:
+    ``d[i] <- min_j (d[i + j] + |j|)``, capped at ``width + 1`` (only distances up to
+    ``width`` matter).  A forward and a backward sweep, each over contiguous blocks."""
+    cap = width + 1
+    cbs = 1024
+    ncb = (s + cbs - 1) // cbs
+    w = min(width, n)
+    for u in prange(outer * ncb):
+        o = u // ncb
+        c0 = (u % ncb) * cbs
+        c1 = min(s, c0 + cbs)
+        base = o * n * s
+        run = np.empty(c1 - c0, np.int64)
+        for c in range(c1 - c0):
+            run[c] = cap
+        if periodic:
+            for i in range(n - w, n):
+                row = base + i * s + c0
+                for c in range(c1 - c0):
+                    run[c] = min(run[c] + 1, d[row + c])
+        for i in range(n):
+            row = base + i * s + c0
+            for c in range(c1 - c0):
+                x = min(run[c] + 1, d[row + c], cap)
+                run[c] = x
+                d[row + c] = x
+        for c in range(c1 - c0):
+            run[c] = cap
+        if periodic:
+            for i in range(w - 1, -1, -1):
+                row = base + i * s + c0
+                for c in range(c1 - c0):
+                    run[c] = min(run[c] + 1, d[row + c])
+        for i in range(n - 1, -1, -1):
+            row = base + i * s + c0
+            for c in range(c1 - c0):
+                x = min(run[c] + 1, d[row + c])
+                run[c] = x
+                d[row + c] = x
+
+
+@njit(cache=True, parallel=True)
+def _le(d, limit, out):
+    """``out = d <= limit`` (as 0/1)."""
+    for i in prange(d.size):
+        out[i] = 1 if d[i] <= limit else 0
 
 
 @njit(cache=True, parallel=True)
@@ -396,13 +711,34 @@ class BandStepper(_Stepper):
     def __init__(self, grid, dynamics, settings, mode, order=None, width=DEFAULT_WIDTH):
         super().__init__(grid, dynamics, settings, mode, order=order)
         self.width = int(width)
-        self.every = max(1, self.width - self.hw - 1)
+        # the front may move this far (cells, Euclidean in index space) between rebuilds
+        self.metric = BAND_METRIC
+        w = self.width
+        # the band: within w_inf cells in Chebyshev distance and w_1 in L1 distance (index
+        # space) of the front; the front may move (in each metric) its margin between rebuilds
+        self.w_inf = w if self.metric in ("chebyshev", "octagon") else None
+        self.w_1 = {"l1": w, "octagon": int(math.ceil(math.sqrt(grid.ndim) * w))}.get(self.metric)
+        self.margin = w - self.hw - 1
+        self.margin_1 = None if self.w_1 is None else self.w_1 - self.hw - 1
         ham, pb = dynamics.kernel_functions()
-        self.band = band_kernel(ham, pb, self.order, weno=self.scheme.weno_kernel, dmode=self.dmode)
+        # WENO5 in 2-D and up: the band is a set of tiles run by the dense kernel's work unit;
+        # otherwise: line segments, node-by-node stencils across lines
+        self.tiled = bool(self.scheme.weno_kernel) and grid.ndim >= 2
+        if self.tiled:
+            self.tile = tile_kernel(ham, pb, self.order, dmode=self.dmode)
+            # bounds that depend on x only: measured once per band, then the untracked variant
+            self.tile_fixed = tile_kernel(ham, pb, self.order, dmode=self.dmode, track=False) \
+                if self.fixed_bound else self.tile
+        else:
+            self.band = band_kernel(ham, pb, self.order, weno=self.scheme.weno_kernel, dmode=self.dmode)
+        self.tk, self.ta, self.gap = TILE_PLANES, TILE_LINES, TILE_GAP
+        self.tiles = None
         self.segs = None
         self.rebuilds = 0
         self.since = 0
         self.band_nodes = []
+        self.steps_between = []
+        self.speed = None
 
     # ------------------------------------------------------------------ band
     def _units(self):
@@ -412,35 +748,93 @@ class BandStepper(_Stepper):
         nB = self.internal_shape[-1]
         nlines = int(np.prod(self.internal_shape[:-1], dtype=np.int64))
         line = np.arange(nlines, dtype=np.int64)
-        segs = np.stack([line * nB, line, np.zeros_like(line), np.full_like(line, nB)], axis=1)
+        segs = np.stack([line * nB, line, np.zeros_like(line), np.full_like(line, nB), line * nB], axis=1)
         return np.ascontiguousarray(segs), _chunks(segs[:, 3], self._units())
+
+    def band_mask(self, V, segs=None, chunks=None):
+        """``uint8`` mask of the band around the front of ``V`` (flat, internal order; front
+        nodes: those with an axis neighbour of the other sign, searched on the given segments,
+        default the whole grid): the nodes within ``w_inf`` cells in Chebyshev distance and
+        within ``w_1`` cells in L1 distance (index space, periodic axes wrapped) of a front
+        node, for the distances the metric uses."""
+        shape = self.internal_shape
+        if segs is None:
+            segs, chunks = self._full()
+        mark = np.zeros(V.size, dtype=np.uint8)
+        _front_marks(V, self.shape, self.periodic, segs, chunks, mark)
+        nB = shape[-1]
+        out = None
+        if self.w_1 is not None:
+            width = min(self.w_1, MAX_DISTANCE_WIDTH)
+            d = np.empty(V.size, dtype=np.uint8)
+            _dist_last(mark, d, nB, width, bool(self.periodic[-1]))
+            stride = nB
+            for k in range(len(shape) - 2, -1, -1):
+                n = shape[k]
+                _dist_axis(d, n, stride, V.size // (n * stride), width, bool(self.periodic[k]))
+                stride *= n
+            out = np.empty(V.size, dtype=np.uint8)
+            _le(d, width, out)
+            del d
+        if self.w_inf is not None:
+            a, b = np.empty_like(mark), np.empty_like(mark)
+            _dilate_last(mark, a, nB, self.w_inf, bool(self.periodic[-1]))
+            stride = nB
+            for k in range(len(shape) - 2, -1, -1):
+                n = shape[k]
+                _dilate_axis(a, b, n, stride, V.size // (n * stride), self.w_inf, bool(self.periodic[k]))
+                a, b = b, a
+                stride *= n
+            out = a if out is None else np.bitwise_and(out, a, out=out)
+        return out
 
     def build(self, V):
         """The band around the zero level of ``V`` (flat, internal order)."""
-        shape = self.internal_shape
-        segs, chunks = (self.segs, self.chunks) if self.segs is not None else self._full()
-        mark = np.zeros(V.size, dtype=np.uint8)
-        _front_marks(V, self.shape, self.periodic, segs, chunks, mark)
-        tmp = np.empty_like(mark)
-        nB = shape[-1]
-        _dilate_last(mark, tmp, nB, self.width, bool(self.periodic[-1]))
-        mark, tmp = tmp, mark
-        stride = nB
-        for k in range(len(shape) - 2, -1, -1):
-            n = shape[k]
-            _dilate_axis(mark, tmp, n, stride, V.size // (n * stride), self.width, bool(self.periodic[k]))
-            mark, tmp = tmp, mark
-            stride *= n
-        del tmp
-        new = _runs(mark, nB)
+        if self.segs is not None:
+            mark = self.band_mask(V, self.segs, self.chunks)
+        else:
+            mark = self.band_mask(V)
+        if self.tiled:
+            mark = self._tile(mark)
+        new = _runs(mark, self.internal_shape[-1])
         self.mask = mark
         self.segs = new
         self.chunks = _chunks(new[:, 3], self._units())
-        self.alpha_max = np.zeros((max(1, self.chunks.size - 1), self.grid.ndim))
+        units = self.chunks.size - 1
+        if self.tiled:
+            units = max(units, self.tile_chunks.size - 1)
+        self.alpha_max = np.zeros((max(1, units), self.grid.ndim))
+        nodes = int(new[:, 3].sum())
         self.rebuilds += 1
         self.since = 0
+        self.moved = 0.0
+        self.moved_1 = 0.0
+        self.speed = None
+        self.speed_1 = None
         self._band_bound = None
-        self.band_nodes.append(int(new[:, 3].sum()))
+        self.band_nodes.append(nodes)
+
+    def _tile(self, mark):
+        """Cover the band ``mark`` with tiles (:func:`_tile_cover`); returns the tiles' nodes
+        as the new mask."""
+        shape = self.internal_shape
+        nB, nA = shape[-1], shape[-2]
+        nK = shape[-3] if len(shape) >= 3 else 1
+        nO = int(np.prod(shape[:-3], dtype=np.int64)) if len(shape) > 3 else 1
+        tk = self.tk if len(shape) >= 3 else 1
+        nblk = nO * (-(-nK // tk)) * (-(-nA // self.ta))
+        counts = np.zeros(nblk + 1, dtype=np.int64)
+        empty = np.zeros((0, 7), dtype=np.int64)
+        cover = np.zeros(1, dtype=np.uint8)
+        _tile_cover(mark, nO, nK, nA, nB, tk, self.ta, self.gap, counts[1:], empty, cover)
+        start = np.concatenate(([0], np.cumsum(counts[1:])))
+        tiles = np.empty((int(start[-1]), 7), dtype=np.int64)
+        cover = np.zeros(mark.size, dtype=np.uint8)
+        _tile_cover(mark, nO, nK, nA, nB, tk, self.ta, self.gap, start[:-1].copy(), tiles, cover)
+        self.tiles = tiles
+        sizes = (tiles[:, 2] - tiles[:, 1]) * (tiles[:, 4] - tiles[:, 3]) * (tiles[:, 6] - tiles[:, 5])
+        self.tile_chunks = _chunks(sizes, 4 * numba.get_num_threads())
+        return cover
 
     def start(self, V, bufs):
         """Build the first band; the spare buffers start as copies of ``V`` (they must hold
@@ -450,11 +844,22 @@ class BandStepper(_Stepper):
         self.build(V)
 
     def after_step(self, V, bufs):
-        """Count the step; rebuild the band when due (the spare buffers get ``V``'s values
-        on the old band first, so all three agree outside the new one)."""
+        """Count the step and the distance the front may have moved; rebuild the band before
+        the next step could take the front within ``h + 1`` cells of its edge (the spare
+        buffers get ``V``'s values on the old band first, so all three agree outside the new
+        one)."""
         self.since += 1
-        if self.since >= self.every:
+        dt = max(self.last_dt, self.next_dt)
+        self.moved += self.speed * self.last_dt
+        self.moved_1 += self.speed_1 * self.last_dt
+        due = False
+        if self.w_inf is not None:
+            due = self.moved + self.speed * dt > self.margin
+        if self.w_1 is not None:
+            due = due or self.moved_1 + self.speed_1 * dt > self.margin_1
+        if due:
             _band_copy(V, bufs[0], bufs[1], self.segs, self.chunks)
+            self.steps_between.append(self.since)
             self.build(V)
 
     # ------------------------------------------------------------------ stages
@@ -469,10 +874,27 @@ class BandStepper(_Stepper):
             plo, phi = lo.min(axis=0), hi.max(axis=0)
         else:
             plo = phi = self.no_range
-        self.band(v, v if y0 is None else y0, out, self.segs, self.chunks, self.shape, self.lo, self.dx,
-                  self.periodic, self.code, eps, plo, phi, self.params, self.clamp, combine, dt, a, b,
-                  self.alpha_max)
-        return float(np.dot(self.alpha_max.max(axis=0), self.inv_dx))
+        self.alpha_max[:] = 0.0
+        if self.tiled:
+            known = self.fixed_bound and self._band_bound is not None
+            kern = self.tile_fixed if known else self.tile
+            kern(v, v if y0 is None else y0, out, self.tiles, self.tile_chunks, self.shape, self.lo, self.dx,
+                 self.periodic, self.code, eps, plo, phi, self.params, self.clamp, combine, dt, a, b,
+                 self.alpha_max, self.ta)
+            if known:
+                return self._band_bound
+        else:
+            self.band(v, v if y0 is None else y0, out, self.segs, self.chunks, self.shape, self.lo, self.dx,
+                      self.periodic, self.code, eps, plo, phi, self.params, self.clamp, combine, dt, a, b,
+                      self.alpha_max)
+        amax = self.alpha_max.max(axis=0)
+        # the front's largest speed over the band in cells per unit time in index space:
+        # Chebyshev (largest axis component) and L1 (the CFL bound itself)
+        bound = float(np.dot(amax, self.inv_dx))
+        cheb = float(np.max(amax * self.inv_dx))
+        self.speed = cheb if self.speed is None else max(self.speed, cheb)
+        self.speed_1 = bound if self.speed_1 is None else max(self.speed_1, bound)
+        return bound
 
     def step(self, V, bufs, dt_max):
         K, Y = bufs
@@ -489,6 +911,8 @@ class BandStepper(_Stepper):
             dt = min(dt, dt_max)
             _band_axpy(V, K, dt, self.segs, self.chunks)
         self.last_bound = bound  # read by the solver's step guard
+        self.last_dt = dt if np.isfinite(dt) else 0.0
+        self.next_dt = self.settings.cfl / bound if bound > 0 else 0.0
         if self.rk_order == 1:
             return K, dt, (V, Y)
         if self.rk_order == 2:
@@ -520,8 +944,12 @@ class BandStepper(_Stepper):
         nodes = np.array(self.band_nodes, dtype=np.float64)
         return {"narrow_band": {
             "width_cells": self.width,
-            "rebuild_every_steps": self.every,
+            "metric": self.metric,
+            "chebyshev_cells": self.w_inf,
+            "l1_cells": self.w_1,
+            "rebuild_margin_cells": self.margin,
             "rebuilds": self.rebuilds,
+            "steps_between_rebuilds_mean": float(np.mean(self.steps_between)) if self.steps_between else None,
             "band_share_mean": float(nodes.mean() / size) if nodes.size else 0.0,
             "band_share_max": float(nodes.max() / size) if nodes.size else 0.0,
             "clamp_value": self.clamp_value(V),
@@ -539,6 +967,7 @@ class BandStepper(_Stepper):
         self.grid = tiny
         self.segs = None
         self.band_nodes = []
+        self.steps_between = []
         try:
             v = np.linspace(-1.0, 1.0, tiny.size).astype(self.dtype)
             bufs = (np.empty_like(v), np.empty_like(v))
@@ -547,9 +976,8 @@ class BandStepper(_Stepper):
             hit = np.full(v.size, np.inf, dtype=self.dtype)
             self.post_step(new, v, v, True, hit, True, 0.0, 1e-3)
             self.post_step(new, v, v, False, hit, False, 0.0, 1e-3)
-            self.since = self.every
+            self.moved = self.moved_1 = 1e9
             self.after_step(new, spare)
             self.output(new)
         finally:
             self.__dict__.update(saved)
-
