@@ -248,23 +248,30 @@ def _frac(p):
     return "-" if p is None else f"{p[0]}/{p[1]}"
 
 
+def format_table(rows) -> str:
+    """The markdown table of ``table`` from its rows (also for rows read back from ``--json``)."""
+    lines = []
+    lines.append("| v (m/s) | mu | domain x, y (m) | grid | v/R (rad/s) | w_max (rad/s) | T_lag (s) | D_w, D_eta, D_v "
+                 "| kinematic-equivalent volume | slip-aware inner / outer / gap (w=0) | inner / kinematic "
+                 "| slipping robot: inside inner captured | outside outer escaped | outside inner escaped "
+                 "| kinematic-lag: outside outer / inner escaped | kinematic-equivalent inside (slipping-track) |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        lines.append(f"| {r['speed_mps']:g} | {r['friction']:g} | [{r['lo'][0]:g}, {r['hi'][0]:g}] x [{r['lo'][1]:g}, "
+                     f"{r['hi'][1]:g}] | {'x'.join(map(str, r['shape']))} | {r['w_eq_radps']:.3f} | {r['w_max_radps']:.3f} | "
+                     f"{r['lag_s']:g} | {r['d_omega']:.3f}, {r['d_eta']:.3f}, {r['d_speed']:.3f} | {r['volume_kinematic']:.2f} | "
+                     f"{r['volume_slip_w0']:.2f} / {r['volume_outer_w0']:.2f} / {r['volume_gap_w0']:.2f} | {r['ratio']:.2f} | "
+                     f"{_frac(r.get('slip_inside'))} | {_frac(r.get('slip_outside_outer'))} | "
+                     f"{_frac(r.get('slip_outside_inner'))} | {_frac(r.get('slip_kinematic_lag_outside_outer'))} / "
+                     f"{_frac(r.get('slip_kinematic_lag_outside_inner'))} | {_frac(r.get('kin_inside_slipping_track'))} |")
+    return "\n".join(lines)
+
+
 def cmd_table(args):
     rows = [_both_sets(v, mu, tuple(args.shape), args.horizon, samples=args.samples, seed=args.seed,
                        fit=not args.no_fit)
             for v in args.speeds for mu in args.frictions]
-    print("| v (m/s) | mu | domain x, y (m) | grid | v/R (rad/s) | w_max (rad/s) | T_lag (s) | D_w, D_eta, D_v "
-          "| kinematic-equivalent volume | slip-aware inner / outer / gap (w=0) | inner / kinematic "
-          "| slipping robot: inside inner captured | outside outer escaped | outside inner escaped "
-          "| kinematic-lag: outside outer / inner escaped | kinematic-equivalent inside (slipping-track) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for r in rows:
-        print(f"| {r['speed_mps']:g} | {r['friction']:g} | [{r['lo'][0]:g}, {r['hi'][0]:g}] x [{r['lo'][1]:g}, "
-              f"{r['hi'][1]:g}] | {'x'.join(map(str, r['shape']))} | {r['w_eq_radps']:.3f} | {r['w_max_radps']:.3f} | "
-              f"{r['lag_s']:g} | {r['d_omega']:.3f}, {r['d_eta']:.3f}, {r['d_speed']:.3f} | {r['volume_kinematic']:.2f} | "
-              f"{r['volume_slip_w0']:.2f} / {r['volume_outer_w0']:.2f} / {r['volume_gap_w0']:.2f} | {r['ratio']:.2f} | "
-              f"{_frac(r.get('slip_inside'))} | {_frac(r.get('slip_outside_outer'))} | "
-              f"{_frac(r.get('slip_outside_inner'))} | {_frac(r.get('slip_kinematic_lag_outside_outer'))} / "
-              f"{_frac(r.get('slip_kinematic_lag_outside_inner'))} | {_frac(r.get('kin_inside_slipping_track'))} |")
+    print(format_table(rows))
     return rows
 
 
