@@ -107,9 +107,11 @@ Notes on the dissertation: section 6.4 (before (6.5)) dismisses the dynamic purs
 nine-dimensional game; the reduced model here needs one state more than the kinematic games
 because the robot's yaw rate is the only slow internal state that matters at game time scales
 (the lateral slip settles within the prefilter lag and is bounded as a disturbance).  Two
-findings against section 6.5-6.6: (6.7)'s whole-plane capture does not carry over to the robot
-at 1 m/s on friction 0.3 (its torque bound forces a 0.3 s yaw-rate lag, and the half-speed
-evader then escapes from most of the plane), and for growing friction the sets approach those
+findings against section 6.5-6.6: (6.7)'s whole-plane capture is not *guaranteed* for the robot
+at 1 m/s on friction 0.3 (its torque bound forces a 0.3 s yaw-rate lag; the robust tube stalls
+at about 0.26 m^2 while the companion tube, the mismatch helping the pursuer, keeps growing, so
+eventual capture from far away depends on the mismatch the reduced model leaves open), and for
+growing friction the sets approach those
 of the torque-limited rolling robot, not those of the kinematic car of (6.6), whose turn bound
 grows without limit (see ``bench/slip_aware.py``).  No new typo found in chapter VI.
 """
