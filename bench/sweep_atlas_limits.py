@@ -21,6 +21,7 @@ numbers, not the times, are the point):
     the same grid.
 
     python bench/sweep_atlas_limits.py radii
+    python bench/sweep_atlas_limits.py torque     # the torque bound against the closed loop
     python bench/sweep_atlas_limits.py grids
     python bench/sweep_atlas_limits.py psi --speed 1 --friction 3 --headings 24 48 96
 """
@@ -50,6 +51,26 @@ def radii(args):
             re = min_turn_radius_esc(v, mu) if not args.no_esc else math.nan
             rm = max(rf, rt)
             print(f"{v:g} | {mu:.3g} | {rf:.3f} | {re:.3f} | {rt:.3f} | {rm:.3f} | {v / rf:.2f} | {v / rm:.2f}")
+
+
+def torque(args):
+    """The closed-form torque bound against the robot's own yaw-rate tracking (wmr.esc, mode
+    "track") commanded at 0.9, 1.0, 1.1 and 1.3 times it, measured over 5-8 s."""
+    import numpy as np
+
+    from wmr.esc import run_turn
+    from wmr.equivalent import torque_limited_turn_rate
+
+    for v in args.speeds:
+        w = torque_limited_turn_rate(v)
+        print(f"v = {v:g} m/s: torque-bound yaw rate {w:.3f} rad/s (R = {v / w:.3f} m)")
+        for mu in (3.0, 30.0):
+            for f in (0.9, 1.0, 1.1, 1.3):
+                rec = run_turn(v, mu, 8.0, mode="track", yaw_rate_radps=f * w)
+                m = rec.t > 5.0
+                om, vv = rec.states[m, 5].mean(), rec.states[m, 3].mean()
+                print(f"  friction {mu:g}, command {f:.1f} x: yaw rate {om:.3f} rad/s ({om / w:.3f} x), "
+                      f"speed {vv:.3f} m/s")
 
 
 def _scenario(v, w1, half_width, shape, horizon):
@@ -108,6 +129,9 @@ def main(argv=None):
     a.add_argument("--speeds", type=float, nargs="+", default=[1.0, 2.0, 3.0])
     a.add_argument("--no-esc", action="store_true")
     a.set_defaults(func=radii)
+    t = sub.add_parser("torque")
+    t.add_argument("--speeds", type=float, nargs="+", default=[1.0, 2.0, 3.0])
+    t.set_defaults(func=torque)
     b = sub.add_parser("grids")
     b.add_argument("--speeds", type=float, nargs="+", default=[1.0, 2.0])
     b.set_defaults(func=grids)
