@@ -56,7 +56,6 @@ def radii(args):
 def torque(args):
     """The closed-form torque bound against the robot's own yaw-rate tracking (wmr.esc, mode
     "track") commanded at 0.9, 1.0, 1.1 and 1.3 times it, measured over 5-8 s."""
-    import numpy as np
 
     from wmr.esc import run_turn
     from wmr.equivalent import torque_limited_turn_rate
