@@ -272,7 +272,9 @@ RING_VOLUME = 131072
 def ring_axes(shape, threads, weno=True):
     """How many of the axes before the sweep axis get WENO5 interface sharing through rings
     (:mod:`hjreach.kernels`), innermost first: while the ring's slot volume stays within
-    :data:`RING_VOLUME` nodes and at least ``2 threads`` work units remain."""
+    :data:`RING_VOLUME` nodes and at least ``4 threads`` work units remain.  (Fewer, larger
+    units balance badly on a shared machine: the 4-D car at 31^4 with one ring and four
+    units ran 1.6 times slower on two busy cores than with none and 31 units.)"""
     ndim = len(shape)
     if not weno or ndim < 4:
         return 0
@@ -284,7 +286,7 @@ def ring_axes(shape, threads, weno=True):
         volume = int(np.prod(shape[axis + 1:ndim - 3], dtype=np.int64)) * (-(-shape[-3] // kblk)) \
             * (-(-shape[-2] // nblk)) * shape[-1]
         n_outer = int(np.prod(shape[:axis], dtype=np.int64))
-        if volume > RING_VOLUME or n_outer * kblk * nblk < 2 * threads:
+        if volume > RING_VOLUME or n_outer * kblk * nblk < 4 * threads:
             break
         rings = cand
     return rings
