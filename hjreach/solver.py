@@ -256,7 +256,8 @@ def internal_order(grid):
     usually angles, and whatever a game computes from an angle (``cos(psi)``) is then
     constant along each line and hoisted out of that loop.  The longest remaining axis last
     gives the longest lines (the per-line work of the kernel is spread over more nodes: the
-    two-cars-slip preset's 9-node yaw-rate axis last cost about 1.4 times more per node).
+    a 4-D preset with a 9-node axis last cost about 1.4 times more per node than with its
+    longest axis last).
     """
     periodic = [k for k in range(grid.ndim) if grid.periodic[k]]
     other = sorted((k for k in range(grid.ndim) if not grid.periodic[k]), key=lambda k: (grid.shape[k], k))
