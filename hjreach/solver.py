@@ -256,7 +256,8 @@ def internal_order(grid):
     usually angles, and whatever a game computes from an angle (``cos(psi)``) is then
     constant along each line and hoisted out of that loop.  The longest remaining axis last
     gives the longest lines (the per-line work of the kernel is spread over more nodes: the
-    two-cars-slip preset's 9-node yaw-rate axis last cost about 1.4 times more per node).
+    a 4-D preset with a 9-node axis last cost about 1.4 times more per node than with its
+    longest axis last).
     """
     periodic = [k for k in range(grid.ndim) if grid.periodic[k]]
     other = sorted((k for k in range(grid.ndim) if not grid.periodic[k]), key=lambda k: (grid.shape[k], k))
@@ -272,7 +273,9 @@ RING_VOLUME = 131072
 def ring_axes(shape, threads, weno=True):
     """How many of the axes before the sweep axis get WENO5 interface sharing through rings
     (:mod:`hjreach.kernels`), innermost first: while the ring's slot volume stays within
-    :data:`RING_VOLUME` nodes and at least ``2 threads`` work units remain."""
+    :data:`RING_VOLUME` nodes and at least ``4 threads`` work units remain.  (Fewer, larger
+    units balance badly on a shared machine: the 4-D car at 31^4 with one ring and four
+    units ran 1.6 times slower on two busy cores than with none and 31 units.)"""
     ndim = len(shape)
     if not weno or ndim < 4:
         return 0
@@ -284,7 +287,7 @@ def ring_axes(shape, threads, weno=True):
         volume = int(np.prod(shape[axis + 1:ndim - 3], dtype=np.int64)) * (-(-shape[-3] // kblk)) \
             * (-(-shape[-2] // nblk)) * shape[-1]
         n_outer = int(np.prod(shape[:axis], dtype=np.int64))
-        if volume > RING_VOLUME or n_outer * kblk * nblk < 2 * threads:
+        if volume > RING_VOLUME or n_outer * kblk * nblk < 4 * threads:
             break
         rings = cand
     return rings
