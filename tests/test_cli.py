@@ -2,8 +2,8 @@
 
 Solved results are shared between tests through module-scoped fixtures (each solve runs
 once).  Expected values come from analytic facts (a disc's area, the slipping robot's
-radius by (6.6) from the seed's numbers), invariants (a result compared with itself, a
-.mat file read back) and the seed's claims, never from an earlier run of the code.
+radius by (6.6) from the dissertation's numbers), invariants (a result compared with itself, a
+.mat file read back) and the dissertation's claims, never from an earlier run of the code.
 """
 import json
 import math
@@ -95,7 +95,7 @@ def test_run_writes_every_file_and_validates(run_small):
         assert (out / name).is_file(), name
     for png in ("set.png", "validation-kinematic.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    # the pursuer is the slipping robot's equivalent: (6.6) from the seed's numbers
+    # the pursuer is the slipping robot's equivalent: (6.6) from the dissertation's numbers
     v, mu, M = 2.0, 0.3, 17.0
     eta = 0.18 * v
     R = M * (v * v + eta * eta) * math.cos(math.atan(eta / v)) / (176.0 * mu)
@@ -202,9 +202,9 @@ def test_solve_with_the_slipping_pursuer(tmp_path):
     data = hj_json("solve", "two-cars", "--pursuer-speed", "3", "--friction", "0.1", "--grid", "21,19,16",
                    "--horizon", "0.3", "--out", out, "--quiet")
     v, mu, M = 3.0, 0.1, 17.0
-    eta = 0.18 * v                          # the seed's Table I: constant optimal slip angle
+    eta = 0.18 * v                          # the dissertation's Table I: constant optimal slip angle
     R = M * (v * v + eta * eta) * math.cos(math.atan(eta / v)) / (176.0 * mu)
-    assert R == pytest.approx(8.8, rel=0.01)        # the seed's radius for Fig. 6.17
+    assert R == pytest.approx(8.8, rel=0.01)        # the dissertation's radius for Fig. 6.17
     assert data["parameters"]["v1"] == 3.0
     assert data["parameters"]["w1_max"] == pytest.approx(v / R, rel=1e-3)
     assert hjreach.Result.load(out).metadata["pursuer_model"]["radius_m"] == pytest.approx(R, rel=1e-3)
@@ -406,7 +406,7 @@ def test_table_has_both_columns():
         assert set(row) == {"speed_mps", "friction", "max_lateral_force_N", "eta_opt_mps",
                             "radius_formula_m", "radius_esc_m"}
         assert row["max_lateral_force_N"] == pytest.approx(176 * row["friction"], rel=1e-3)
-        # the seed prints one decimal; 0.327 m at 1 m/s on mu 0.3 shows as 0.3
+        # the dissertation prints one decimal; 0.327 m at 1 m/s on mu 0.3 shows as 0.3
         assert row["radius_formula_m"] == pytest.approx(seed[(row["speed_mps"], row["friction"])], abs=0.051)
         assert row["radius_esc_m"] is None
     text = hj("table", "--no-esc").stdout

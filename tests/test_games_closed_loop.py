@@ -46,7 +46,7 @@ def test_fig616_seed_capture_from_3_0_pi(fig616):
     for strategy in (P, PurePursuit()):
         sim = simulate_game(pursuer, evader, strategy, E, [0, 0, 0], e0, game.l, duration=res.metadata["horizon"])
         assert sim.captured
-    # the seed's escape start e0 = [5, 0, pi] lies close to the set's boundary
+    # the dissertation's escape start e0 = [5, 0, pi] lies close to the set's boundary
     assert abs(res.grid.interpolate(res.value, [5.0, 0.0, math.pi])) < 2 * max(res.grid.spacing[:2])
 
 

@@ -19,7 +19,7 @@ GAMES = [HomicidalChauffeur(2.0, 0.5, 2.0, 0.5), HomicidalChauffeur(2.0, 1.5, 1.
 
 
 def seed_f(game, x, phi_seed, psi):
-    """(6.1) exactly as printed in the seed (its phi counted clockwise), v2 on the evader terms."""
+    """(6.1) exactly as printed in the dissertation (its phi counted clockwise), v2 on the evader terms."""
     w = game.v1 / game.R
     return np.array([-w * x[1] * phi_seed + game.v2 * np.sin(psi),
                      w * x[0] * phi_seed - game.v1 + game.v2 * np.cos(psi)])
@@ -91,7 +91,7 @@ def test_dynamics_agree_with_world_frame_players():
 
 def test_world_game_round_trip_and_axes():
     game = GAMES[0]
-    # pursuer at (0, 1) heading +y (world), evader at the origin: the seed's Fig. 6.2 start,
+    # pursuer at (0, 1) heading +y (world), evader at the origin: the dissertation's Fig. 6.2 start,
     # directly behind the pursuer at distance 1
     np.testing.assert_allclose(game.to_game([0, 1, np.pi / 2], [0, 0, 0]), [0, -1], atol=1e-12)
     # evader on the pursuer's right

@@ -1,4 +1,4 @@
-"""Leader-follower l-psi formation (seed chapter V) and the Procrustes distance over Helmert
+"""Leader-follower l-psi formation (dissertation chapter V) and the Procrustes distance over Helmert
 coordinates (definitions 5.1-5.5)."""
 
 import math

@@ -1,4 +1,4 @@
-"""Sigma-process regulation (seed section 3.1): the coordinates (3.4)-(3.11), the z3 = 0 start,
+"""Sigma-process regulation (dissertation section 3.1): the coordinates (3.4)-(3.11), the z3 = 0 start,
 and the regulation from [-2, -1, 0]."""
 
 
@@ -55,7 +55,7 @@ def test_start_on_z3_zero_needs_the_pre_rotation():
         sp.start_condition(x0, model)
     with pytest.raises(ValueError, match="phi_start_rad must be nonzero"):
         sp.SigmaProcessController(model, phi_start_rad=0.0)
-    # the seed's sufficient condition y10 w10 >= 0 holds after turning to 1 rad, not at 0.5 rad
+    # the dissertation's sufficient condition y10 w10 >= 0 holds after turning to 1 rad, not at 0.5 rad
     assert sp.start_condition(model.initial_state((-2.0, -1.0, 1.0), 0.0), model) > 0
     assert sp.start_condition(model.initial_state((-2.0, -1.0, 0.5), 0.0), model) < 0
 
@@ -107,7 +107,7 @@ def test_regulation_reaches_the_origin(corrected):
 
 
 def test_seed_law_stops_d_l2_over_l2_minus_l1_short(seed_law):
-    """The seed's (3.23) as printed leaves P0 at x0 = d l2 / (l2 - l1) = 0.1 m (derivation in
+    """The dissertation's (3.23) as printed leaves P0 at x0 = d l2 / (l2 - l1) = 0.1 m (derivation in
     wmr.sigma_process), not at the origin."""
     s = seed_law.info["summary"]
     assert s["seed_offset_m"] == pytest.approx(DEFAULT.d * 2.0)

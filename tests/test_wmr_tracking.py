@@ -1,5 +1,5 @@
-"""Input-output linearisation (seed 3.3, chapter IV): exactness of the linearisation on the models,
-the gains (4.4), path geometry, and the seed's tracking and L-shape claims."""
+"""Input-output linearisation (dissertation, section 3.3 and chapter IV): exactness of the linearisation on the models,
+the gains (4.4), path geometry, and the dissertation's tracking and L-shape claims."""
 
 import math
 

@@ -38,7 +38,7 @@ def test_force_rises_to_the_peak_and_falls_past_it():
     right = np.linspace(sp, 1.2, 200)
     assert np.all(np.diff(LATERAL.force(left, 0.3)) > 0)
     assert np.all(np.diff(LATERAL.force(right, 0.3)) < 0)
-    # the seed calls 26 degrees saturated: past the peak, clearly below it
+    # the dissertation calls 26 degrees saturated: past the peak, clearly below it
     f26 = LATERAL.force(math.radians(26.0), 0.3)
     assert f26 < 0.95 * LATERAL.peak_force(0.3)
     assert f26 > 0.5 * LATERAL.peak_force(0.3)

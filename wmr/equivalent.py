@@ -1,4 +1,4 @@
-"""The equivalent kinematic pursuer of the seed's sections 6.3-6.4.
+"""The equivalent kinematic pursuer of the dissertation's sections 6.3-6.4.
 
 A kinematic car is *equivalent* to the slipping robot at speed v on friction mu when its minimum
 turning radius equals the smallest radius the robot can hold in a stable steady turn. Two ways to
@@ -16,7 +16,7 @@ get it:
 (b) **Closed loop (6.3.2)**: run the sliding-mode extremum-seeking turn (:func:`wmr.esc.run_turn`)
     and measure the radius of the P0 path at steady state by a least-squares circle fit.
 
-The turn-rate bound handed to a game is ``v / R`` (the seed's Fig. 6.16: 2 / 1.3 = 1.54 rad/s;
+The turn-rate bound handed to a game is ``v / R`` (the dissertation's Fig. 6.16: 2 / 1.3 = 1.54 rad/s;
 Fig. 6.17: 3 / 8.8 = 0.34 rad/s).
 
 (c) **Torque bound** (not in the dissertation; ``method="formula+torque"``): (6.6) is a traction limit
@@ -46,7 +46,7 @@ printed 0.3 m at v = 1, mu = 0.3 is (6.6)'s 0.33 m rounded to one decimal. The m
 
 (6.7) is (6.2), Isaacs' condition for capture from every initial position in the Homicidal
 Chauffeur game, ``l / R > sqrt(1 - g^2) + g asin(g) - 1`` with ``g = v2 / v1``, after substituting
-(6.6) for R; checked: it reproduces the seed's statements (all Table I pursuers capture everywhere
+(6.6) for R; checked: it reproduces the dissertation's statements (all Table I pursuers capture everywhere
 an evader at 0.5 m/s with l = 0.24 m; v1 = 2 m/s on mu = 0.3 against v2 = 1.5 m/s does not).
 """
 
@@ -80,7 +80,7 @@ SEED_TABLE_I = (
     dict(speed_mps=3.0, friction=0.1, max_lateral_force_N=17.6, eta_opt_mps=1.1, radius_m=8.8),
     dict(speed_mps=3.0, friction=0.3, max_lateral_force_N=53.0, eta_opt_mps=1.1, radius_m=2.9),
 )
-"""The seed's Table I as printed (eta_opt 1.1 at v = 3 is a typo for 0.54)."""
+"""The dissertation's Table I as printed (eta_opt 1.1 at v = 3 is a typo for 0.54)."""
 
 
 def _speed(v, name="speed_mps"):

@@ -1,4 +1,4 @@
-"""Sliding-mode turning control of the slipping robot (seed section 3.2).
+"""Sliding-mode turning control of the slipping robot (dissertation section 3.2).
 
 Four parts run once per control period (zero-order hold, default 1 ms) in one jitted kernel:
 
@@ -25,15 +25,15 @@ Four parts run once per control period (zero-order hold, default 1 ms) in one ji
    A right turn is the mirror image: the kernel maximises ``sigma F3`` with ``sigma = -1`` and
    mirrored ``eta_dot``, ``omega``, ``u1`` (A in (3.47) is odd under the mirror).
    The default upper bound is ``F3_r = 1.25 mu M g`` (the Coulomb bound with a 25 % margin; the
-   calibrated curve peaks at 1.055 mu M g). Defaults ``lambda = 0.5`` (the seed's) and
-   ``alpha = 5 N`` (the seed's 0.5 does not slide in a sampled loop with a filtered estimate: see
+   calibrated curve peaks at 1.055 mu M g). Defaults ``lambda = 0.5`` (the dissertation's) and
+   ``alpha = 5 N`` (the dissertation's 0.5 does not slide in a sampled loop with a filtered estimate: see
    :class:`ESCGains`); ``gamma = 0.2`` m/s^2. With ``lambda = 0.5`` F3 climbs to the peak in
    about 4 s from straight running (e' = -lambda e while sliding).
 3. **Forward-velocity sliding mode** (3.55)-(3.59) with ``s = v - v_r``,
    ``s' = u2 / M + C``, ``C = omega (eta_dot + d omega)``: the stabilising law is
-   ``u2 = F1 + F2 = -M C_bar - M k sgn(s)``. The seed prints ``+ M k sgn(s)``, which drives s away
+   ``u2 = F1 + F2 = -M C_bar - M k sgn(s)``. The dissertation prints ``+ M k sgn(s)``, which drives s away
    from 0 (with ``s s' = k |s| > 0``); the sign is corrected here (see DESIGN.md).
-4. **Longitudinal force tracking** (the torque level the seed omits in 3.2.1.4). From (2.7),
+4. **Longitudinal force tracking** (the torque level the dissertation omits in 3.2.1.4). From (2.7),
    ``F_i' = F'(sr_i) / (I_w v_i) [r tau_i - r^2 F_i - I_w theta_i' v_i']``, so on the surface
    ``sigma_i = F_i - F_i^d`` the equivalent control (with ``F_i^d`` slowly varying) is
    ``tau_eq = r F_i^d + I_w theta_i' v_i' / v_i`` plus the error term; since ``F'(sr) > 0`` left of
@@ -52,7 +52,7 @@ omega)) / b`` from ``I omega' = u1 b - F3 d``, with the same speed control and f
 Measurements assumed: the full state except the traction forces (pose, v, eta_dot, omega, wheel
 speeds); F3 comes from the observer, F1, F2 from the wheel equation.
 
-Seed typos noted here: (3.59) sign (above); (6.5)'s moment balance prints ``(F1 - F2) r`` for
+Dissertation typos noted here: (3.59) sign (above); (6.5)'s moment balance prints ``(F1 - F2) r`` for
 ``(F1 - F2) b``; the observer equations print "Ir" for the product I r; (3.45) cites
 "(2.11)-(2.55)" for (2.1)-(2.5); the symbol alpha is both the traction slope of (3.1) (20) and the
 period of Phi (0.5). (3.45)-(3.48) and (3.55) were re-derived and agree with the model (tested).
@@ -210,7 +210,7 @@ class ESCGains:
     lam : float
         lambda of the ESC sliding variable (3.49), 1/s (seed: 0.5).
     alpha : float
-        Period of the ESC switching function sgn sin(2 pi s / alpha), N. The seed's 0.5 is too
+        Period of the ESC switching function sgn sin(2 pi s / alpha), N. The dissertation's 0.5 is too
         small once F3 comes from the filtered observer: s overshoots a switching surface by about
         ``G gamma t_lag`` (G = dF3/dsa v / (v^2 + eta_dot^2), up to 400 N/(m/s) on mu 0.3;
         t_lag about 12 ms), i.e. by more than alpha / 2, so s skips from surface to surface and never
@@ -224,7 +224,7 @@ class ESCGains:
     speed_gain : float
         k of the speed law (3.59), m/s^2.
     speed_boundary : float
-        Boundary layer of the speed switching, m/s (0 = pure sgn, as in the seed).
+        Boundary layer of the speed switching, m/s (0 = pure sgn, as in the dissertation).
     observer_gain_factor : float
         Observer switching gain N = observer_gain_factor * mu * M g, N (must exceed max |F3|).
     observer_boundary : float or None

@@ -1,4 +1,4 @@
-"""Leader-follower formation by l-psi control (seed chapter V) and shape distortion by the
+"""Leader-follower formation by l-psi control (dissertation chapter V) and shape distortion by the
 Procrustes distance over Helmert coordinates (definitions 5.1-5.5).
 
 Outputs of a follower
@@ -11,7 +11,7 @@ Let ``p_L`` be the leader's centre of mass Pc and ``p_f`` the follower's look-ah
     psi = atan2(r_y, r_x) - phi_L - pi / 2     (relative angle, rad)
 
 ``psi`` is the bearing of the follower measured counter-clockwise from the leader's **left**
-(+y body) axis. The seed does not state its convention; this one is the one for which its numbers
+(+y body) axis. The dissertation does not state its convention; this one is the one for which its numbers
 describe its initial positions: followers starting at [-4, 4] and [-4, -4] behind a leader at the
 origin, with desired ``psi = pi / 4`` and ``3 pi / 4`` and l = 5 (behind-left and behind-right at
 45 degrees off the leader's track). (Measured from the leader's heading, as in Desai et al., the
@@ -41,8 +41,8 @@ sub-matrix H of definition 5.3 (row j: ``h_j`` repeated j times, then ``-j h_j``
 ``h_j = -(j (j + 1))^(-1/2)``; the text's "followed by j h_j" drops the minus sign of the
 formula). :func:`procrustes_distance` is ``inf over rotations ||Z1 - Z2 Gamma||`` (definition 5.5)
 with ``Z = X_H / ||X_H||`` (``scale=True``, default: invariant to translation, rotation and scale,
-dimensionless, in [0, sqrt 2]) or ``Z = X_H`` (``scale=False``: the seed's literal size-and-shape
-version, in metres). Rotations are SO(2) (proper, no reflection): the seed's "3 x 3" configuration
+dimensionless, in [0, sqrt 2]) or ``Z = X_H`` (``scale=False``: the dissertation's literal size-and-shape
+version, in metres). Rotations are SO(2) (proper, no reflection): the dissertation's "3 x 3" configuration
 matrices would be three landmarks in three dimensions; planar landmarks need m = 2.
 
 The leader runs a :class:`wmr.io_linearization.PathFollower`; :func:`simulate_formation` advances
@@ -125,7 +125,7 @@ class AwareFormationGains:
 
     @classmethod
     def matching(cls, blind: BlindFormationGains, a: float = 100.0) -> AwareFormationGains:
-        """``(s + a)(s^2 + kv s + kp)`` for each output (the seed's construction, a = 100)."""
+        """``(s + a)(s^2 + kv s + kp)`` for each output (the dissertation's construction, a = 100)."""
         if not isinstance(blind, BlindFormationGains):
             raise TypeError(f"blind must be BlindFormationGains, got {type(blind).__name__}")
         a = real("a", a, positive=True)
@@ -286,7 +286,7 @@ class LPsiFollower:
         Desired inter-distance and relative angle.
     design : {"slip_aware", "slip_blind"}
     gains : AwareFormationGains or BlindFormationGains, optional
-        Default: the seed's (5.2) or (5.1) gains.
+        Default: the dissertation's (5.2) or (5.1) gains.
     look_ahead_m : float
         l_a, look-ahead distance of the follower's controlled point ahead of its Pc, m (> 0).
     leader_model : SlippingRobot or RollingRobot, optional

@@ -1,4 +1,4 @@
-"""Input-output linearisation of the robot (seed section 3.3): path following and position tracking
+"""Input-output linearisation of the robot (dissertation section 3.3): path following and position tracking
 of a look-ahead point, designed either on the slipping robot (slip-aware, relative degree 3) or on
 the ideal rolling robot (slip-blind, relative degree 2).
 
@@ -13,7 +13,7 @@ The controlled point is the look-ahead point ``P_l = Pc + l (cos phi, sin phi)``
   ``h1 = 0`` and ``v = v_d``.
 * Position tracking (3.3.2): outputs ``(x_l, y_l)`` driven onto a reference trajectory p_d(t).
 
-Slip-blind design (the seed's "no-slipping controller", gains (4.1))
+Slip-blind design (the dissertation's "no-slipping controller", gains (4.1))
 --------------------------------------------------------------------
 Designed on the rolling robot, whose state is (P0, phi, v, omega). In its body frame the velocity
 and acceleration of P_l (offset rho = d + l from P0, no lateral velocity at P0) are::
@@ -31,7 +31,7 @@ The linear targets are ``h1'' = -kv1 h1' - kp h1`` and ``v' = kv2 (v_d - v)``, i
 functions (4.1). Run on the slipping robot the controller reads only (P0, phi, v, omega) from the
 state: it neither measures nor models the lateral slip or the wheel slip.
 
-Slip-aware design (the seed's "slipping controller", gains (4.3)-(4.4))
+Slip-aware design (the dissertation's "slipping controller", gains (4.3)-(4.4))
 ----------------------------------------------------------------------
 With slip the body accelerations depend on the state only (through the traction forces), so the
 torques first appear in the third derivative of ``h1`` and the second derivative of v. With
@@ -75,8 +75,8 @@ Singular points and their handling (documented choices)
   tyre cannot meet (a sharp corner at speed) spin the wheels up without bound. The slip-blind
   design has no such knowledge; its torques are bounded only by the model's torque limit, which
   :func:`wmr.model.simulate` applies to both.
-* The look-ahead distance is not given by the seed; 0.8 m is the default (see
-  :mod:`wmr.scenarios_tracking` for how the seed's scenarios depend on it).
+* The look-ahead distance is not given by the dissertation; 0.8 m is the default (see
+  :mod:`wmr.scenarios_tracking` for how the dissertation's scenarios depend on it).
 
 Composite paths
 ---------------
@@ -84,7 +84,7 @@ A :class:`Path` is a sequence of :class:`Line` and :class:`Arc` segments; the co
 index of the active segment and moves to the next one when the projection of P_l passes the end of
 the active one (never back). The L-shape of chapter IV is :func:`l_shape_path`.
 
-Seed typos met here
+Dissertation typos met here
 -------------------
 * (3.72) prints ``d^2 J_h2 / d q^2`` in the third derivative of y1 (it is J_h1), and (3.74) prints
   a second-derivative equation where the third is meant; the derivation above is used instead.
@@ -401,7 +401,7 @@ class SlipAwareGains:
 class TrackingGains:
     """Gains of position tracking, (3.75) applied to each of x_l, y_l: slip-aware
     ``e''' + ki e'' + kv e' + kp e = 0``; slip-blind ``e'' + kv e' + kp e = 0`` (ki unused).
-    The seed's straight line uses kp = kv = 1600, ki = 3."""
+    The dissertation's straight line uses kp = kv = 1600, ki = 3."""
 
     kp: float
     kv: float
@@ -739,7 +739,7 @@ class PathFollower(_StatefulController):
         Desired forward speed v_d, m/s.
     design : {"slip_aware", "slip_blind"}
     gains : SlipAwareGains or SlipBlindGains, optional
-        Default: the seed's (4.1) gains for slip-blind, (4.4) with a = 50 for slip-aware.
+        Default: the dissertation's (4.1) gains for slip-blind, (4.4) with a = 50 for slip-aware.
     look_ahead_m : float
         l, distance of the look-ahead point ahead of Pc, m (> 0).
     singular_margin : float

@@ -5,7 +5,7 @@ State vector (8 floats, the same layout for every model)
 --------------------------------------------------------
 ``[x, y, phi, v, eta_dot, omega, wheel_speed_1, wheel_speed_2]``
 
-* ``x, y`` (m): world position of **P0, the axle centre** (the point the seed's configuration
+* ``x, y`` (m): world position of **P0, the axle centre** (the point the dissertation's configuration
   ``[x0, y0, phi0]`` and kinematic model (3.3) refer to). The centre of mass is
   ``Pc = P0 + d (cos phi, sin phi)`` (:func:`center_of_mass`).
 * ``phi`` (rad): heading, counter-clockwise from the world x axis (not wrapped).
@@ -28,10 +28,10 @@ Equations (body frame at P0, from (2.1a)-(2.5); Pc lies d ahead of P0)
     x' = v cos phi - eta_dot sin phi,  y' = v sin phi + eta_dot cos phi,  phi' = omega
 
 with the slips (2.2) ``sr_i = (r theta_i' - v_i) / |v_i|`` and ``sa = atan(eta_dot / |v|)`` (the
-seed's text labels them the other way round, "slip angle (sr) and slip ratio (sa)": a typo) and the
+dissertation's text labels them the other way round, "slip angle (sr) and slip ratio (sa)": a typo) and the
 forces ``F_i = LONGITUDINAL(sr_i, mu)``, ``F3 = -LATERAL(sa, mu)`` (:mod:`wmr.traction`; with
 ``traction="linear"`` the small-slip model (3.1): ``F_i = alpha sr_i``,
-``F3 = beta eta_dot (1/|v1| + 1/|v2|)``). These reproduce the seed's (3.45) and (3.55) exactly.
+``F3 = beta eta_dot (1/|v1| + 1/|v2|)``). These reproduce the dissertation's (3.45) and (3.55) exactly.
 
 Regularisation near zero speed: every speed in a slip denominator is replaced by
 ``sqrt(s^2 + v_eps^2)`` (default ``v_eps = 0.05`` m/s). The absolute value keeps each force
@@ -50,7 +50,7 @@ and its force outputs are the constraint forces ``F_i = (tau_i - I_w theta_i'') 
 those speeds.
 
 Input kinds: ``"torque"`` (tau1, tau2 in N m, saturated at the robot's torque bound) or
-``"wheel_speed"`` (theta1', theta2' in rad/s imposed on the wheels, as the seed does in 3.1).
+``"wheel_speed"`` (theta1', theta2' in rad/s imposed on the wheels, as the dissertation does in 3.1).
 
 Integrator
 ----------
@@ -380,7 +380,7 @@ class SlippingRobot(_ModelBase):
     Parameters
     ----------
     params : RobotParams
-        Physical parameters (default: the seed's robot, M = 17 kg, torque bound 1.24 N m).
+        Physical parameters (default: the dissertation's robot, M = 17 kg, torque bound 1.24 N m).
     friction : float
         Friction coefficient mu (> 0); scales the traction peaks.
     input : {"torque", "wheel_speed"}

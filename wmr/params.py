@@ -1,14 +1,14 @@
 """Physical parameters of the two-wheeled differential-drive robot.
 
-The default robot is the one of the seed's section 3.1.2: half track b = 0.24 m, axle offset
+The default robot is the one of the dissertation's section 3.1.2: half track b = 0.24 m, axle offset
 d = 0.05 m (the centre of mass Pc lies d ahead of the axle centre P0), wheel radius r = 0.095 m,
 body mass m_r = 16 kg, wheel mass m_w = 0.5 kg, body yaw inertia I_rz = 0.537 kg m^2, wheel spin
 inertia I_wy = 0.0023 kg m^2, wheel yaw inertia I_wz = 0.0011 kg m^2, and the wheel-torque bound
-1.24 N m used in the seed's game chapter (6.2.1).
+1.24 N m used in the dissertation's game chapter (6.2.1).
 
 Total mass and yaw inertia used by the equations of motion (2.1a)
 ------------------------------------------------------------------
-* ``M = m_r + 2 m_w`` = 17 kg, the value the seed's game chapter (6.4.1) uses.
+* ``M = m_r + 2 m_w`` = 17 kg, the value the dissertation's game chapter (6.4.1) uses.
 * ``I`` is the yaw inertia of the whole robot about the *total* centre of mass Pc. The wheels sit
   on the axle, a distance d behind Pc and b to either side, so each contributes
   ``I_wz + m_w (b^2 + d^2)``. With the wheels on the axle, the body's own centre of mass must lie
@@ -168,4 +168,4 @@ class RobotParams:
 
 
 DEFAULT = RobotParams()
-"""The robot of the seed's section 3.1.2 with the 1.24 N m torque bound (M = 17 kg)."""
+"""The robot of the dissertation's section 3.1.2 with the 1.24 N m torque bound (M = 17 kg)."""

@@ -7,12 +7,12 @@ The pose is that of P0, the axle centre, with the body heading phi.
 
 ``max_turn_rate`` is the equivalent kinematic bound ``v / R`` with R from (6.6)
 (:func:`wmr.equivalent.min_turn_radius_formula`), so a kinematic car with the same numbers is the
-seed's equivalent kinematic pursuer.
+dissertation's equivalent kinematic pursuer.
 
 Modes
 -----
 ``"esc"``: ``|turn_command| > 0.5`` runs the sliding-mode extremum-seeking sharpest turn in the
-command's direction (the seed's 6.5 pursuer in the curve segments), anything smaller drives
+command's direction (the dissertation's 6.5 pursuer in the curve segments), anything smaller drives
 straight (yaw-rate tracking of 0) at the speed. Each new ESC turn starts its sliding variable
 afresh; the lateral traction observer runs throughout.
 ``"track"``: torque-level tracking of the yaw rate ``turn_command * max_turn_rate`` at the speed
@@ -55,7 +55,7 @@ class SlippingPursuer:
     mode : {"esc", "track"}
         See the module docstring.
     params : RobotParams
-        Robot parameters (default the seed's robot, torque bound 1.24 N m).
+        Robot parameters (default the dissertation's robot, torque bound 1.24 N m).
     gains : ESCGains
         Controller gains.
     control_period : float

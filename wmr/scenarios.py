@@ -1,4 +1,4 @@
-"""Named, runnable robot scenarios from the seed, and plots of their time series.
+"""Named, runnable robot scenarios from the dissertation, and plots of their time series.
 
 A scenario is a function of keyword-only parameters returning a :class:`wmr.model.SimRecord`
 (or a dict of them, for several robots), registered under a name::
@@ -12,7 +12,7 @@ A scenario is a function of keyword-only parameters returning a :class:`wmr.mode
 
 ``list_scenarios()`` names them all, ``run_scenario(name, **overrides)`` runs one with some
 parameters changed (unknown names are errors), ``plot_scenario(record, path)`` writes a PNG in the
-seed's style: trajectory, slips, traction forces, wheel torques. The tracking, formation and
+dissertation's style: trajectory, slips, traction forces, wheel torques. The tracking, formation and
 sigma-process scenarios live in :mod:`wmr.scenarios_tracking`, imported on first use when present.
 
 Extra plot data a scenario may attach: ``record.info["reference_path"]``, an (k, 2) array drawn
@@ -209,7 +209,7 @@ def plot_scenario(record, path, title=None):
                                     "torque bound 1.24 N m; observer tracks F3")
 def sharp_turn(*, speed_mps=2.0, friction=0.3, duration_s=8.0, torque_limit_Nm=1.24,
                direction=1, pose0=(0.0, 0.0, 0.0), dt_out=0.001, gains=None):
-    """Seed section 4.2: the robot starts rolling straight from ``pose0`` at ``speed_mps`` and the
+    """Dissertation section 4.2: the robot starts rolling straight from ``pose0`` at ``speed_mps`` and the
     sliding-mode extremum-seeking controller turns it as sharply as the lateral traction allows."""
     from .esc import ESCGains, TurnController
     from .model import SlippingRobot, simulate

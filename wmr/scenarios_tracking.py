@@ -1,8 +1,8 @@
-"""The seed's tracking, path-following, formation and sigma-process scenarios, registered in
+"""The dissertation's tracking, path-following, formation and sigma-process scenarios, registered in
 :mod:`wmr.scenarios` (``run_scenario(name, **overrides)``, ``plot_scenario``).
 
 =========================  =====================================================================
-name                       seed case
+name                       dissertation case
 =========================  =====================================================================
 ``tracking_line``          3.3.2: x = 1, y = 3t from [-2, 0, 0] at 3 m/s, mu 0.3 (slip-aware)
 ``tracking_circle_slow``   3.3.2: 5 cos(0.2t), 5 sin(0.2t) from [0, 0, 0] at 1 m/s
@@ -15,13 +15,13 @@ name                       seed case
 ``sigma_process``          3.1.2: regulation from [-2, -1, 0] to the origin, linear traction
 =========================  =====================================================================
 
-Choices the seed leaves open (and what they do)
+Choices the dissertation leaves open (and what they do)
 -----------------------------------------------
-* Look-ahead distance ``l = 0.8`` m (ahead of Pc) everywhere; the seed gives none. With it the
-  straight line peaks at about 1.4 m/s of lateral slip (the seed: about 1.5 m/s, 26 degrees). The
+* Look-ahead distance ``l = 0.8`` m (ahead of Pc) everywhere; the dissertation gives none. With it the
+  straight line peaks at about 1.4 m/s of lateral slip (the dissertation: about 1.5 m/s, 26 degrees). The
   L-shape outcome depends on l: case II loses control for l in [0.5, 1.3] m and case III settles
   for l >= 0.7 m (both at mu 0.3, 2.5 m/s); at l = 0.5 m both slipping cases spin out.
-* Torque bound 10 N m in chapters III-V (the seed states none there; the 1.24 N m of
+* Torque bound 10 N m in chapters III-V (the dissertation states none there; the 1.24 N m of
   :data:`wmr.params.DEFAULT` is the game chapter's). 10 N m is four times the torque that balances
   the longitudinal traction peak at mu 0.3, so it never limits the slip-aware design (whose traction
   guard stays below r D_lon = 2.5 N m) but bounds the wheel spin of the slip-blind design.
@@ -29,11 +29,11 @@ Choices the seed leaves open (and what they do)
   cases II and III shrinks to a narrow band of look-ahead distances (about 0.7 m).
 * The L corner makes the path-following decoupling matrix singular (the robot is perpendicular
   to the new leg when it becomes active); see :mod:`wmr.io_linearization` for the regularisation.
-* Initial speeds equal the desired speeds (as the seed says); the followers start at 2.5 m/s.
-* The circle gains 16e4 are the seed's; the straight-line gains 1600 (kp = kv) and ki = 3.
+* Initial speeds equal the desired speeds (as the dissertation says); the followers start at 2.5 m/s.
+* The circle gains 16e4 are the dissertation's; the straight-line gains 1600 (kp = kv) and ki = 3.
 
 Each scenario returns :class:`wmr.model.SimRecord` (a dict of them for formations) with
-``info["summary"]``: the numbers the seed's claims are about (see :func:`path_following_summary`,
+``info["summary"]``: the numbers the dissertation's claims are about (see :func:`path_following_summary`,
 :func:`tracking_summary`, :func:`formation_summary`, :func:`sigma_summary`).
 """
 
@@ -55,7 +55,7 @@ __all__ = ["LOOK_AHEAD_M", "TORQUE_LIMIT_NM", "path_following_summary", "trackin
            "formation_summary", "sigma_summary", "settling_time"]
 
 LOOK_AHEAD_M = 0.8
-"""Look-ahead distance used by the seed scenarios, m (ahead of Pc)."""
+"""Look-ahead distance used by the dissertation scenarios, m (ahead of Pc)."""
 TORQUE_LIMIT_NM = 10.0
 """Wheel-torque bound used in the chapter III-V scenarios, N m."""
 _LSHAPE_REF = np.array([[-2.0, 0.0], [10.0, 0.0], [10.0, 40.0]])

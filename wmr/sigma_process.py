@@ -1,4 +1,4 @@
-"""Sigma-process discontinuous regulation of the slipping robot (seed section 3.1).
+"""Sigma-process discontinuous regulation of the slipping robot (dissertation section 3.1).
 
 Plant: the slipping robot with the linear small-slip traction (3.1) (``alpha = 20``,
 ``beta = -12``) and the wheel speeds theta_i' as inputs (:class:`wmr.model.SlippingRobot` with
@@ -38,36 +38,36 @@ implemented through the integrators::
     u1 + u2 = -K (z5 + z6 - n1) + n1',     u1 - u2 = -L (z5 - z6 - n2) + n2'
 
 where n1', n2' are the exact time derivatives of n1, n2 along the dynamics at the current state
-(the seed's s1, s2). Then ``z3' = -k1 z3 - D w2`` with ``w2 = z5 - z6 - n2 -> 0`` at rate L, so the
+(the dissertation's s1, s2). Then ``z3' = -k1 z3 - D w2`` with ``w2 = z5 - z6 - n2 -> 0`` at rate L, so the
 heading decays monotonically once w2 has died out.
 
 The start at z3 = 0 (documented handling)
 -----------------------------------------
-The sigma-process ``x3 = z1 / z3`` needs ``z3 != 0``, and the seed's start [-2, -1, 0] has
+The sigma-process ``x3 = z1 / z3`` needs ``z3 != 0``, and the dissertation's start [-2, -1, 0] has
 ``z3 = phi = 0``; on ``z3 = 0`` the law above cannot even be evaluated (and with ``n2 = 0`` the
 heading would stay 0). The controller therefore begins with a **pre-rotation**: the same integrator
 structure with ``n1 = 0`` (no forward motion) and ``n2 = (k_pre (z3 - phi_start) - B z4) / D``
 turns the robot on the spot until ``|z3 - phi_start| <= tol * |phi_start|`` with the yaw rate
-below ``0.05 k1 |phi_start|``, then switches (once, for good) to the sigma-process law. The default ``phi_start = 1.0`` rad satisfies the seed's
+below ``0.05 k1 |phi_start|``, then switches (once, for good) to the sigma-process law. The default ``phi_start = 1.0`` rad satisfies the dissertation's
 sufficient condition for convergence ``y10 w10 >= 0``, i.e.
-``z3 (z5 + z6 + (l1 z2 + l2 z1 / z3) / E) >= 0``, at the switch from the seed's start (at rest at
+``z3 (z5 + z6 + (l1 z2 + l2 z1 / z3) / E) >= 0``, at the switch from the dissertation's start (at rest at
 (-2, -1) it needs ``phi_start >~ 0.87`` rad); :func:`start_condition` evaluates it. After the switch
-the heading decreases monotonically to zero, as the seed reports.
+the heading decreases monotonically to zero, as the dissertation reports.
 
-The seed's law stops short of the origin (and the correction used by default)
+The dissertation's law stops short of the origin (and the correction used by default)
 ------------------------------------------------------------------------------
-The seed argues that the term ``|gamma1|^-1 + |gamma2|^-1`` of h1 (3.32) (the lateral traction)
+The dissertation argues that the term ``|gamma1|^-1 + |gamma2|^-1`` of h1 (3.32) (the lateral traction)
 disappears as z3 -> 0. It does not: it is ``1/|v1| + 1/|v2|``, which grows as the robot stops
 (bounded only by the speed regularisation). With it the x-dynamics (3.29) keep a constant input
 and settle where ``l1 x2 + l2 x3 = 0`` and ``x2 + x3 = d`` (the third row forces
 ``x4 -> -k1 d m``: at the end Pc moves sideways at ``d phi'`` while the heading decays and P0 does
-not slip). The robot therefore stops with P0 at ``x0 = d l2 / (l2 - l1)`` (0.1 m for the seed's
+not slip). The robot therefore stops with P0 at ``x0 = d l2 / (l2 - l1)`` (0.1 m for the dissertation's
 robot and gains) instead of the origin (:func:`seed_offset_m`; ``variant="seed"`` reproduces it).
 Replacing ``z1 / z3`` by ``z1 / z3 - d`` in n1 moves that equilibrium to ``x2 = 0, x3 = d``,
 i.e. P0 at the origin (``z1 - d z3 = -x0 sin phi + y0 cos phi`` is the plain lateral coordinate of
 P0); n1' is unchanged. This is ``variant="corrected"``, the default.
 
-Seed typos found here
+Dissertation typos found here
 ---------------------
 * (3.6) prints ``D z2 (z5 + z6)``; the derivation (and the reduced form (3.14)) give
   ``D z2 (z5 - z6)``.
@@ -97,7 +97,7 @@ VARIANTS = ("corrected", "seed")
 """``"seed"``: n1 exactly as (3.23); ``"corrected"``: n1 with ``z1 / z3 - d`` (module docstring)."""
 
 GAINS = dict(K=0.5, L=0.5, k1=0.044, l1=1.0, l2=2.0)
-"""The seed's gains (section 3.1.2)."""
+"""The dissertation's gains (section 3.1.2)."""
 
 # parameter vector layout
 from .shared import SIGMA_AL as _AL  # noqa: E402
@@ -286,8 +286,8 @@ class SigmaProcessController:
 
 
 def seed_offset_m(params=None, *, l1=1.0, l2=2.0) -> float:
-    """Where the seed's law (3.23) leaves P0 on the x axis: ``x0 = d l2 / (l2 - l1)`` m (module
-    docstring; 0.1 m for the seed's robot and gains)."""
+    """Where the dissertation's law (3.23) leaves P0 on the x axis: ``x0 = d l2 / (l2 - l1)`` m (module
+    docstring; 0.1 m for the dissertation's robot and gains)."""
     from .params import DEFAULT
 
     d = (DEFAULT if params is None else params).d
@@ -303,7 +303,7 @@ def z_coordinates(state, model) -> np.ndarray:
 
 
 def start_condition(state, model, *, l1=1.0, l2=2.0) -> float:
-    """The seed's sufficient start condition ``y10 w10 = z3 (z5 + z6 + (l1 z2 + l2 z1 / z3) / E)``
+    """The dissertation's sufficient start condition ``y10 w10 = z3 (z5 + z6 + (l1 z2 + l2 z1 / z3) / E)``
     at ``state`` (convergence is guaranteed when it is >= 0 and z3 != 0)."""
     z = z_coordinates(state, model)
     if z[2] == 0.0:

@@ -2,7 +2,7 @@
 
 Magic formula
 -------------
-The seed's (2.6) is Pacejka's formula with ``K1 = D``, ``K2 = C``, ``K3 = B``, ``K4 = E`` and no
+The dissertation's (2.6) is Pacejka's formula with ``K1 = D``, ``K2 = C``, ``K3 = B``, ``K4 = E`` and no
 vertical shift (``S_v = 0``, so a robot rolling straight feels no force)::
 
     F(S) = D sin(C atan(B S - E (B S - atan(B S))))
@@ -16,18 +16,18 @@ Friction scaling
 ----------------
 The friction coefficient ``mu`` scales the peak only: ``D = mu * D1`` with ``D1`` the peak per unit
 friction; B, C and E do not depend on mu. The force curves for different mu are then similar, and the
-slip at the peak does not depend on mu, as the seed's Table I states (the same optimal slip
+slip at the peak does not depend on mu, as the dissertation's Table I states (the same optimal slip
 eta_opt for mu = 0.1 and mu = 0.3 at a given speed). A peak proportional to mu times the normal load
 is also the usual reading of Pacejka's ``D = mu F_z``.
 
-Calibration (the seed gives no constants)
+Calibration (the dissertation gives no constants)
 -----------------------------------------
 * Lateral (:data:`LATERAL`, the force on the whole axle, i.e. both wheels): ``D1 = 176 N`` so the
   peak is 17.6 N at mu = 0.1 and 52.8 N at mu = 0.3 (Table I prints 53 N, a 0.4 % difference that is
   inside its rounding); ``D1 = 176 N`` is 1.055 times the weight M g of the 17 kg robot. The peak sits
   at ``tan(sa) = 0.18`` (``eta_opt = 0.18 v``: 0.18, 0.36, 0.54 m/s at 1, 2, 3 m/s); the shape
   factor ``C = 1.5`` with ``E = 0`` makes the force fall past the peak (at sa = 26 degrees, the slip
-  angle the seed calls saturated, the force is 0.90 of the peak; the far asymptote is 0.71 of it),
+  angle the dissertation calls saturated, the force is 0.90 of the peak; the far asymptote is 0.71 of it),
   which gives ``B = tan(pi / 3) / atan(0.18) = 9.726`` per radian and a cornering stiffness
   ``B C D`` of 2568 mu N/rad.
 * Longitudinal (:data:`LONGITUDINAL`, the force of one wheel): each wheel carries half the weight,
@@ -35,7 +35,7 @@ Calibration (the seed gives no constants)
   ratio 0.15 and ``C = 1.65`` with ``E = 0`` (Pacejka's usual longitudinal shape factor), which gives
   ``B = 9.362`` and a longitudinal stiffness ``B C D`` of 1359 mu N per unit slip ratio. At the
   peak each wheel at mu = 0.3 can transmit 26.4 N, more than the 13.05 N a 1.24 N m torque can
-  balance on a 0.095 m wheel, so with the seed's torque bound the wheels stay left of the peak.
+  balance on a 0.095 m wheel, so with the dissertation's torque bound the wheels stay left of the peak.
 
 Sign conventions used by :mod:`wmr.model`: the longitudinal force of wheel i is
 ``F_i = LONGITUDINAL.force(sr_i, mu)`` (positive forward when the wheel spins faster than it rolls);

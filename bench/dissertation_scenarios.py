@@ -1,15 +1,15 @@
-"""The seed's chapter VI scenarios: sets computed, then checked by closed-loop simulation.
+"""The dissertation's chapter VI scenarios: sets computed, then checked by closed-loop simulation.
 
-* two-cars-fig6.16: convergence over the horizon, the values at the seed's starts
-  e0 = [3, 0, pi] (capture) and [5, 0, pi] (the seed reports escape), simulations from both
+* two-cars-fig6.16: convergence over the horizon, the values at the dissertation's starts
+  e0 = [3, 0, pi] (capture) and [5, 0, pi] (the dissertation reports escape), simulations from both
   with several strategy pairs, and the agreement of simulations from sampled states;
 * two-cars-fig6.17: convergence over the horizon and the domain check;
-* hc-whole-plane, Fig. 6.2: time to capture from the seed's start and optimal play on the
+* hc-whole-plane, Fig. 6.2: time to capture from the dissertation's start and optimal play on the
   tube's value at the current time-to-go;
 * hc-limited, seed 6.5.1: the escape start e0 = [0.5, 0] (p0 = [0, 0, 0]) against pure
   pursuit and the optimal pursuer.
 
-Run from the repository root: ``python bench/seed_scenarios.py [--quick]``.
+Run from the repository root: ``python bench/dissertation_scenarios.py [--quick]``.
 """
 from __future__ import annotations
 
