@@ -331,10 +331,11 @@ def test_4d_sweep_and_pairwise_axes(blocks, rings):
     check(got, want, b, bw)
 
 
-@pytest.mark.parametrize("rings,blocks", [(0, None), (2, (2, 1))])
+@pytest.mark.parametrize("rings,blocks", [(2, (2, 1))])
 def test_5d_pairwise_and_ring_axes(rings, blocks):
-    """5-D, periodic axis third (internal order (2, 0, 3, 1, 4)): the two axes before K
-    pairwise, one ring sweep axis and one pairwise, or both ring sweep axes."""
+    """5-D, periodic axis third (internal order (2, 0, 3, 1, 4)): both axes before K ring
+    sweep axes (every axis shares its interfaces).  Each ring count is a kernel of its own to
+    compile, so the suite keeps one per dimension: pairwise-only at 4-D, mixed at 6-D."""
     grid = hjreach.Grid((-3.0, -3.0, 0.0, 0.5, -1.0), (3.0, 3.0, 2 * np.pi, 2.0, 1.0), (7, 8, 9, 7, 8),
                         periodic=(False, False, True, False, False))
     values = smooth_field(grid, 5)
@@ -345,10 +346,10 @@ def test_5d_pairwise_and_ring_axes(rings, blocks):
     check(got, want, b, bw)
 
 
-@pytest.mark.parametrize("rings,blocks", [(1, None), (3, (2, 1))])
+@pytest.mark.parametrize("rings,blocks", [(1, (2, 1))])
 def test_6d_two_pursuers(rings, blocks):
-    """The 6-D game of games.two_pursuers: three axes before K, one or all three of them
-    ring sweep axes (the rest pairwise)."""
+    """The 6-D game of games.two_pursuers: three axes before K, one of them a ring sweep
+    axis and two pairwise (the all-ring case is the 5-D test's)."""
     from games.two_pursuers import TwoPursuers
 
     grid = hjreach.Grid((-6.0, -10.0, 0.0, -6.0, -10.0, 0.0), (20.0, 10.0, 2 * np.pi, 20.0, 10.0, 2 * np.pi),

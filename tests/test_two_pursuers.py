@@ -34,7 +34,7 @@ def test_far_second_pursuer_slice_is_air3d():
     """Pursuer b at (20, 0), 15 m beyond capture and out of reach within the horizon
     ((v1 + v2) T = 5 m): the slice through it is the 3-D Air3D tube of pursuer a."""
     lo3, hi3, per3 = (-6.0, -10.0, 0.0), (20.0, 10.0, 2 * np.pi), (False, False, True)
-    n3 = (21, 17, 12)
+    n3 = (17, 13, 12)
     nb = (7, 7, 7)
     T = 0.5
     g6 = hjreach.Grid(lo3 + lo3, hi3 + hi3, n3 + nb, per3 + per3)
