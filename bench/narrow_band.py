@@ -42,6 +42,8 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from hjreach.measures import near_front  # noqa: E402  (after the path set-up)
+
 OUT = ROOT / "bench" / "out"
 
 
@@ -62,22 +64,10 @@ def build(case):
     return sc, grid, dyn, target, horizon
 
 
-def _near_front(value, periodic):
-    from scipy import ndimage
-
-    inside = (value <= 0).astype(np.uint8)
-    hi, lo = inside.copy(), inside.copy()
-    for k, per in enumerate(periodic):
-        mode = "wrap" if per else "nearest"
-        hi = ndimage.maximum_filter1d(hi, 3, axis=k, mode=mode)
-        lo = ndimage.minimum_filter1d(lo, 3, axis=k, mode=mode)
-    return hi != lo
-
-
 def accuracy(dense, band, grid):
     vd, vb = dense.value, band.value
     inside_d, inside_b = vd <= 0, vb <= 0
-    far = ~_near_front(vd, grid.periodic)
+    far = ~near_front(vd, grid.periodic)
     out = {
         "sign_agreement": float(np.mean(inside_d == inside_b)),
         "sign_agreement_far": float(np.mean(inside_d[far] == inside_b[far])),

@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["DomainClippingWarning", "check_boundary", "subcell_volume", "reach_along"]
+__all__ = ["DomainClippingWarning", "check_boundary", "subcell_volume", "reach_along", "near_front"]
 
 
 class DomainClippingWarning(UserWarning):
@@ -141,3 +141,19 @@ def reach_along(grid, value, direction, origin=None, step: float = None) -> floa
         return math.nan
     j = out[0]
     return float(s[j - 1] + h * v[j - 1] / (v[j - 1] - v[j]))
+
+
+def near_front(value, periodic) -> np.ndarray:
+    """Nodes within one cell of the zero level: where the sign of ``value <= 0`` changes
+    within the node's 3-node neighbourhood along some axis (``periodic`` per axis, wrapped).
+    Sign comparisons "away from the front" (narrow band against dense, a slice against a
+    lower-dimensional set) leave these nodes out."""
+    from scipy import ndimage
+
+    inside = (np.asarray(value) <= 0).astype(np.uint8)
+    hi, lo = inside.copy(), inside.copy()
+    for k, per in enumerate(periodic):
+        mode = "wrap" if per else "nearest"
+        hi = ndimage.maximum_filter1d(hi, 3, axis=k, mode=mode)
+        lo = ndimage.minimum_filter1d(lo, 3, axis=k, mode=mode)
+    return hi != lo

@@ -1,21 +1,11 @@
 """The 6-D two-pursuers game against the 3-D two-cars game (Air3D)."""
 import numpy as np
 import pytest
-from scipy import ndimage
+from hjreach.measures import near_front
 
 import hjreach
 from games.two_cars import TwoCars
 from games.two_pursuers import TwoPursuers
-
-
-def _near_front(value, periodic):
-    inside = (value <= 0).astype(np.uint8)
-    hi, lo = inside.copy(), inside.copy()
-    for k, per in enumerate(periodic):
-        mode = "wrap" if per else "nearest"
-        hi = ndimage.maximum_filter1d(hi, 3, axis=k, mode=mode)
-        lo = ndimage.minimum_filter1d(lo, 3, axis=k, mode=mode)
-    return hi != lo
 
 
 def test_target_is_the_union_of_two_cylinders():
@@ -46,11 +36,11 @@ def test_far_second_pursuer_slice_is_air3d():
     ib = (nb[0] - 1, nb[1] // 2, 0)  # x = 20, y = 0, psi = 0
     assert g6.axes[3][ib[0]] == 20.0 and g6.axes[4][ib[1]] == 0.0
     sl = six.value[(slice(None),) * 3 + ib]
-    far = ~_near_front(three.value, per3)
+    far = ~near_front(three.value, per3)
     assert np.array_equal((sl <= 0)[far], (three.value <= 0)[far])
     assert (three.value <= 0).sum() > 50  # a real set, not an empty comparison
     # and a narrow-band 6-D solve keeps the signs
     nbr = hjreach.solve(g6, TwoPursuers(), TwoPursuers().target(g6), T,
                         settings=hjreach.SolverSettings(dtype="float32", narrow_band=5))
-    far6 = ~_near_front(six.value, g6.periodic)
+    far6 = ~near_front(six.value, g6.periodic)
     assert np.array_equal((nbr.value <= 0)[far6], (six.value <= 0)[far6])

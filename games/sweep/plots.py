@@ -63,8 +63,6 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
     ``compare``: rows of another sweep, drawn with the same colours as thinner lines with
     crosses (its measure ``compare_y``, default ``y``).
     """
-    from hjreach import atomic_write
-
     plt = _figure()
     ok = [r for r in rows if r.get("status") == "ok" and math.isfinite(_num(r.get(y)))]
     if not ok:
@@ -115,22 +113,12 @@ def plot_lines(rows, path, *, x, y, lines=None, logx=False, logy=False, limits=N
         ax.set_xscale("log")
     if logy:
         ax.set_yscale("log")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=120), suffix=".png.tmp")
-    plt.close(fig)
-    return path
+    return _finish(plt, fig, ax, path, title)
 
 
 def plot_phase(rows, path, *, x, y, flag, curve=None, title=None):
     """Cases over axes ``x`` and ``y`` coloured by the boolean ``flag``, with ``curve`` (a
     ``(label, f)`` pair, :func:`game_curve`) drawn over them; returns the path."""
-    from hjreach import atomic_write
-
     plt = _figure()
     ok = [r for r in rows if r.get("status") == "ok" and r.get(flag) is not None]
     if not ok:
@@ -152,6 +140,13 @@ def plot_phase(rows, path, *, x, y, flag, curve=None, title=None):
                        label=f"disagrees with the curve ({int(bad.sum())})")
     ax.set_xlabel(x)
     ax.set_ylabel(y)
+    return _finish(plt, fig, ax, path, title)
+
+
+def _finish(plt, fig, ax, path, title):
+    """Grid, legend beside the axes, title; write the PNG atomically; returns the path."""
+    from hjreach import atomic_write
+
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
