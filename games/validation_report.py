@@ -106,7 +106,7 @@ def format_validation(report) -> str:
              f"  {s['samples']} samples per side, margin {s['margin']:g}, "
              f"band {'inf' if s['band'] is None else format(s['band'], 'g')}, "
              f"horizon {s['horizon_s']:g} s (+{s['tolerance_s']:.3g} s), runs to {s['long_duration_s']:g} s, "
-             f"dt {s['dt_s']:g} s, seed {s['seed']}"]
+             f"dt {s['dt_s']:g} s, random seed {s['seed']}"]
     if d.get("play"):
         lines.append(f"  play: {d['play']['policy']} ({d['play']['reason']})")
     lines.append(format_validation_table({p["kind"]: d}))
