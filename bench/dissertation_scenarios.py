@@ -6,7 +6,7 @@
 * two-cars-fig6.17: convergence over the horizon and the domain check;
 * hc-whole-plane, Fig. 6.2: time to capture from the dissertation's start and optimal play on the
   tube's value at the current time-to-go;
-* hc-limited, seed 6.5.1: the escape start e0 = [0.5, 0] (p0 = [0, 0, 0]) against pure
+* hc-limited, dissertation section 6.5.1: the escape start e0 = [0.5, 0] (p0 = [0, 0, 0]) against pure
   pursuit and the optimal pursuer.
 
 Run from the repository root: ``python bench/dissertation_scenarios.py [--quick]``.

@@ -958,19 +958,10 @@ class BandStepper(_Stepper):
 
     def warm_up(self):
         """Compile (or load) the band kernels on a tiny grid of the same kind."""
-        from .grid import Grid
-
-        n = 2 * self.hw + 2
-        tiny = Grid(self.grid.lo, self.grid.hi, (n,) * self.grid.ndim, self.grid.periodic)
-        saved = dict(self.__dict__)
-        self._set_grid(tiny)
-        self.grid = tiny
-        self.segs = None
-        self.band_nodes = []
-        self.steps_between = []
-        try:
-            v = np.linspace(-1.0, 1.0, tiny.size).astype(self.dtype)
-            bufs = (np.empty_like(v), np.empty_like(v))
+        with self.on_tiny_grid() as (v, bufs):
+            self.segs = None
+            self.band_nodes = []
+            self.steps_between = []
             self.start(v, bufs)
             new, _dt, spare = self.step(v, bufs, 1e-3)
             hit = np.full(v.size, np.inf, dtype=self.dtype)
@@ -979,5 +970,3 @@ class BandStepper(_Stepper):
             self.moved = self.moved_1 = 1e9
             self.after_step(new, spare)
             self.output(new)
-        finally:
-            self.__dict__.update(saved)

@@ -11,6 +11,8 @@ used by every stage, and shortened to land exactly on each output time.
 """
 from __future__ import annotations
 
+import contextlib
+
 import math
 import time
 from dataclasses import dataclass
@@ -455,8 +457,11 @@ class _Stepper:
         """Entries for the result's metadata."""
         return {}
 
-    def warm_up(self):
-        """Compile (or load from cache) every kernel on a tiny grid of the same kind."""
+    @contextlib.contextmanager
+    def on_tiny_grid(self):
+        """Switch to a tiny grid of the same kind (the smallest the stencil allows) for
+        warm-up compiles; yields a value vector and two buffers on it and restores every
+        attribute afterwards."""
         n = 2 * self.hw + 2
         tiny = Grid(self.grid.lo, self.grid.hi, (n,) * self.grid.ndim, self.grid.periodic)
         saved = dict(self.__dict__)
@@ -464,7 +469,13 @@ class _Stepper:
         self.grid = tiny
         try:
             v = np.linspace(-1.0, 1.0, tiny.size).astype(self.dtype)
-            bufs = (np.empty_like(v), np.empty_like(v))
+            yield v, (np.empty_like(v), np.empty_like(v))
+        finally:
+            self.__dict__.update(saved)
+
+    def warm_up(self):
+        """Compile (or load from cache) every kernel on a tiny grid of the same kind."""
+        with self.on_tiny_grid() as (v, bufs):
             if self.fixed_bound:
                 self.rate(v, bufs[0])  # the unfused first stage, used by tests and diagnostics
             new, dt, _ = self.step(v, bufs, 1e-3)
@@ -473,8 +484,6 @@ class _Stepper:
             _apply_obstacle(new, v)
             _post_step(new, v, v, True, hit, True, 0.0, 1e-3)
             _post_step(new, v, v, False, hit, False, 0.0, 1e-3)
-        finally:
-            self.__dict__.update(saved)
 
 
 def _make_stepper(grid, dynamics, settings, mode):

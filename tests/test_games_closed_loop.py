@@ -38,7 +38,7 @@ def test_fig616_set_is_converged_and_inside_the_domain(fig616):
 
 
 def test_fig616_seed_capture_from_3_0_pi(fig616):
-    """Seed 6.5.2: p0 = [0, 0, 0], e0 = [3, 0, pi] is inside the set and ends in capture."""
+    """Dissertation section 6.5.2: p0 = [0, 0, 0], e0 = [3, 0, pi] is inside the set and ends in capture."""
     res, game, P, E = fig616
     e0 = [3.0, 0.0, math.pi]
     assert res.grid.interpolate(res.value, e0) < 0

@@ -11,7 +11,7 @@ from wmr.traction import LATERAL
 
 @pytest.fixture(scope="module")
 def sharp():
-    """Seed 4.2: from [0, 0, 0] at 2 m/s on mu 0.3, torque bound 1.24 N m, 8 s, every period."""
+    """Dissertation section 4.2: from [0, 0, 0] at 2 m/s on mu 0.3, torque bound 1.24 N m, 8 s, every period."""
     return run_scenario("sharp_turn", duration_s=8.0)
 
 

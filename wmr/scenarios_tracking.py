@@ -204,7 +204,7 @@ def _tracking(name, trajectory, pose0, speed_mps, friction, duration_s, look_ahe
 def tracking_line(*, friction=0.3, speed_mps=3.0, duration_s=10.0, look_ahead_m=LOOK_AHEAD_M,
                   gains=None, torque_limit_Nm=TORQUE_LIMIT_NM, dt_out=0.01,
                   design="slip_aware"):
-    """Seed 3.3.2, straight-line tracking: the look-ahead point tracks (1, 3t)."""
+    """Dissertation section 3.3.2, straight-line tracking: the look-ahead point tracks (1, 3t)."""
     g = TrackingGains(1600.0, 1600.0, 3.0) if gains is None else gains
     return _tracking("tracking_line", LineTrajectory((1.0, 0.0), (0.0, 3.0)), (-2.0, 0.0, 0.0),
                      speed_mps, friction, duration_s, look_ahead_m, g, torque_limit_Nm, dt_out,
@@ -216,7 +216,7 @@ def tracking_line(*, friction=0.3, speed_mps=3.0, duration_s=10.0, look_ahead_m=
 def tracking_circle_slow(*, friction=0.3, speed_mps=1.0, duration_s=30.0,
                          look_ahead_m=LOOK_AHEAD_M, gains=None, torque_limit_Nm=TORQUE_LIMIT_NM,
                          dt_out=0.01, design="slip_aware"):
-    """Seed 3.3.2, circle of radius 5 m at 0.2 rad/s (1 m/s) from the centre."""
+    """Dissertation section 3.3.2, circle of radius 5 m at 0.2 rad/s (1 m/s) from the centre."""
     g = TrackingGains(16e4, 16e4, 3.0) if gains is None else gains
     return _tracking("tracking_circle_slow", CircleTrajectory((0.0, 0.0), 5.0, 0.2),
                      (0.0, 0.0, 0.0), speed_mps, friction, duration_s, look_ahead_m, g,
@@ -228,7 +228,7 @@ def tracking_circle_slow(*, friction=0.3, speed_mps=1.0, duration_s=30.0,
 def tracking_circle_fast(*, friction=0.3, speed_mps=5.0, duration_s=15.0,
                          look_ahead_m=LOOK_AHEAD_M, gains=None, torque_limit_Nm=TORQUE_LIMIT_NM,
                          dt_out=0.01, design="slip_aware"):
-    """Seed 3.3.2, circle of radius 5 m at 1 rad/s (5 m/s): needs 85 N of lateral force, more
+    """Dissertation section 3.3.2, circle of radius 5 m at 1 rad/s (5 m/s): needs 85 N of lateral force, more
     than the 53 N peak at mu 0.3."""
     g = TrackingGains(16e4, 16e4, 3.0) if gains is None else gains
     return _tracking("tracking_circle_fast", CircleTrajectory((0.0, 0.0), 5.0, 1.0),
@@ -332,7 +332,7 @@ def formation_case3(*, speed_mps=2.5, friction=0.3, duration_s=20.0, look_ahead_
 def sigma_process(*, pose0=(-2.0, -1.0, 0.0), duration_s=250.0, variant="corrected",
                   phi_start_rad=1.0, K=0.5, L=0.5, k1=0.044, l1=1.0, l2=2.0,
                   control_period=0.01, dt_out=0.1):
-    """Seed 3.1.2: regulation by the sigma-process law with a pre-rotation off z3 = 0 (see
+    """Dissertation section 3.1.2: regulation by the sigma-process law with a pre-rotation off z3 = 0 (see
     :mod:`wmr.sigma_process`); ``variant="seed"`` stops at x0 = d l2 / (l2 - l1)."""
     model = sigma_model()
     ctl = SigmaProcessController(model, K=K, L=L, k1=k1, l1=l1, l2=l2,
