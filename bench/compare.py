@@ -20,6 +20,22 @@ Sections
 ``memory``   Peak resident memory of one Air3D 101^3 RK3 solve of each tool in a fresh process
              (the in-process figures of the other sections only show memory the process
              had not already taken from the system in earlier runs).
+``cases``    The narrow-band benchmark's cases (:mod:`bench.narrow_band`: ``air3d-N``,
+             ``hc-N`` = the ``hc-limited`` preset, ``fig616`` = ``two-cars-fig6.16`` at
+             121 x 97 x 80), ``--cases``, each preset built by hjreach and handed to
+             hj_reachability as it is (:func:`bench.problems.hj_from_hjreach`: same grid,
+             game, target array, horizon), against hjreach dense (float64, no hitting time).
+             hj_reachability is compiled first (timed apart), then timed over its first
+             ``--hj-probe-steps`` steps (default 30); when those steps put its full solve
+             under ``--hj-full-max`` seconds (default 480) the full solve runs, else the
+             full time is an **estimate**: the per-step time of the probe times its step
+             count (:func:`bench.problems.hj_step_count`; the cost of a step does not depend
+             on t), labelled ``estimate`` in the record and the table.  With a full solve
+             the record has the sign agreement over all nodes and over the nodes more than
+             one cell from hjreach's zero level (:func:`hjreach.measures.near_front`)::
+
+                 python -m bench.compare --sections cases --cases air3d-101,hc-801,fig616
+                 python -m bench.compare --sections cases --cases air3d-201 --hj-probe-steps 30
 
 Each comparison runs both tools once to compile (timed separately: hjreach's
 ``compile_time_s``, which is a load from numba's on-disk cache when it is warm; JAX's
@@ -55,7 +71,7 @@ if str(ROOT) not in sys.path:
 from bench import problems  # noqa: E402
 
 OUT = ROOT / "bench" / "out"
-SECTIONS = ("air3d", "hc", "car4d", "onecore", "threads", "float32", "memory")
+SECTIONS = ("air3d", "hc", "car4d", "onecore", "threads", "float32", "memory", "cases")
 ONE_CORE_ENV = {"NUMBA_NUM_THREADS": "1",
                 "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"}
 
@@ -292,6 +308,110 @@ def section_memory(args):
     return cases
 
 
+def _hj_call(runner, horizon):
+    import jax
+
+    t0 = time.perf_counter()
+    out = runner(horizon)
+    jax.block_until_ready(out)
+    return time.perf_counter() - t0, out
+
+
+def compare_preset_case(case, runs, probe_steps, full_max_s, integrator="rk3"):
+    """hj_reachability against hjreach dense on one case of :mod:`bench.narrow_band`
+    (the ``cases`` section of the module docstring)."""
+    import hj_reachability as hj
+
+    import hjreach
+    from bench.narrow_band import build
+    from hjreach.measures import near_front
+
+    sc, grid, dyn, target, horizon = build(case)
+    size, stages = grid.size, problems.INTEGRATORS[integrator]
+    rec = {"section": "cases", "case": case, "preset": sc.name, "shape": list(grid.shape), "mode": sc.mode,
+           "horizon": horizon, "integrator": integrator, "cfl": problems.CFL, "game": repr(dyn),
+           "grid": {"lo": list(grid.lo), "hi": list(grid.hi), "periodic": list(grid.periodic)},
+           "load_before": load()}
+    print(f"\n== {case}: {sc.name} {'x'.join(map(str, grid.shape))}, horizon {horizon:g} s  (load {rec['load_before']})",
+          flush=True)
+    settings = hjreach.SolverSettings(scheme="weno5", time_integrator=integrator, cfl=problems.CFL,
+                                      dissipation="global", dtype="float64")
+    first = hjreach.solve(grid, dyn, target, 1e-3, settings=settings, mode=sc.mode)
+    hs, hd, hg, values = problems.hj_from_hjreach(grid, dyn, target, sc.mode, integrator)
+    t0 = time.perf_counter()
+    compiled = hj.solver.step.lower(hs, hd, hg, 0.0, values, -horizon, progress_bar=False).compile()
+    hj_compile = time.perf_counter() - t0
+    dt = problems.hj_time_step(hd, hg)
+    full_steps = problems.hj_step_count(horizon, hd, hg)
+    k = min(probe_steps, full_steps)
+    probe_horizon = horizon if k == full_steps else (k - 0.5) * dt  # k steps, the last a half one
+
+    def hj_run(h):
+        return compiled(hs, hg, 0.0, values, -h)
+
+    _hj_call(hj_run, 0.5 * dt)  # first call of the executable, one step, untimed
+    probe_s, out = _hj_call(hj_run, probe_horizon)
+    estimate = probe_s / k * full_steps
+    full = k == full_steps or estimate <= full_max_s
+    print(f"   compile: hjreach {first.metadata['compile_time_s']:.2f} s, hj_reachability {hj_compile:.2f} s; "
+          f"hj_reachability probe {probe_s:.2f} s for {k} steps -> {estimate:.1f} s for {full_steps} steps "
+          f"({'full solve follows' if full else 'ESTIMATE only'})", flush=True)
+    mine, theirs, probes = [], [], [probe_s]
+    v_mine = v_theirs = None
+    for i in range(runs):
+        order = ("hjreach", "hj") if i % 2 == 0 else ("hj", "hjreach")
+        for tool in order:
+            if tool == "hjreach":
+                t0 = time.perf_counter()
+                r = hjreach.solve(grid, dyn, target, horizon, settings=settings, mode=sc.mode)
+                total = time.perf_counter() - t0
+                md = r.metadata
+                mine.append({"solve_s": total - md["compile_time_s"], "kernel_loop_s": md["wall_time_s"],
+                             "steps": md["steps"]})
+                v_mine = r.value
+                print(f"   run {i + 1}: hjreach dense {mine[-1]['solve_s']:.2f} s ({md['steps']} steps)  "
+                      f"load {load()[0]}", flush=True)
+            elif full:
+                t, out = _hj_call(hj_run, horizon)
+                theirs.append(t)
+                v_theirs = np.asarray(out)
+                print(f"   run {i + 1}: hj_reachability {t:.2f} s ({full_steps} steps)  load {load()[0]}", flush=True)
+            elif i > 0:  # the first run's probe is the one above
+                t, _ = _hj_call(hj_run, probe_horizon)
+                probes.append(t)
+                print(f"   run {i + 1}: hj_reachability probe {t:.2f} s ({k} steps)  load {load()[0]}", flush=True)
+    a_s = statistics.median(r["solve_s"] for r in mine)
+    a_steps = mine[0]["steps"]
+    per_step = statistics.median(probes) / k
+    b_s = statistics.median(theirs) if full else per_step * full_steps
+    rec.update(
+        hjreach={"tool": "hjreach", "dtype": "float64", "steps": a_steps,
+                 "compile_s": first.metadata["compile_time_s"], "solve_s": a_s,
+                 "solve_runs_s": [round(r["solve_s"], 3) for r in mine],
+                 "kernel_loop_s": statistics.median(r["kernel_loop_s"] for r in mine), "runs": len(mine),
+                 "per_step_s": a_s / a_steps, "ns_per_point_stage": a_s / (a_steps * stages * size) * 1e9},
+        hj_reachability={"tool": "hj_reachability", "version": getattr(hj, "__version__", "?"), "dtype": "float32",
+                         "steps": full_steps, "time_step": dt, "compile_s": hj_compile,
+                         "measured": "full solve" if full else "estimate from per-step time",
+                         "solve_s": b_s, "solve_runs_s": [round(t, 3) for t in theirs],
+                         "probe_steps": k, "probe_horizon": probe_horizon,
+                         "probe_runs_s": [round(t, 3) for t in probes], "per_step_s": per_step,
+                         "ns_per_point_stage": b_s / (full_steps * stages * size) * 1e9},
+        ratio=b_s / a_s, ratio_is_estimate=not full, per_step_ratio=per_step / (a_s / a_steps), load_after=load())
+    if full:
+        far = ~near_front(v_mine, grid.periodic)
+        inside_a, inside_b = v_mine <= 0, v_theirs <= 0
+        rec.update(sign_agreement=agreement(v_mine, v_theirs),
+                   sign_agreement_far=float(np.mean(inside_a[far] == inside_b[far])), nodes_far=int(far.sum()),
+                   volume_nodes=[int(inside_a.sum()), int(inside_b.sum())])
+    tag = "measured" if full else "ESTIMATE"
+    agree = (f"; sign agreement {100 * rec['sign_agreement']:.4f} % (> 1 cell from the front "
+             f"{100 * rec['sign_agreement_far']:.4f} %)") if full else ""
+    print(f"   {case}: hjreach dense {a_s:.2f} s, hj_reachability {b_s:.1f} s ({tag}): {rec['ratio']:.2f}x "
+          f"(per step {rec['per_step_ratio']:.2f}x){agree}", flush=True)
+    return rec
+
+
 # ----------------------------------------------------------------------------- table
 def table(cases):
     rows = [("case", "threads", "tool", "compile s", "steps", "solve s", "ns/pt/stage", "peak MB", "hj/hjreach",
@@ -304,6 +424,16 @@ def table(cases):
                              f"{r['solve_s']:.2f}", f"{r['ns_per_point_stage']:.1f}", f"{r['peak_rise_mb']:.0f}",
                              f"{c['ratio']:.2f}" if tool == "hjreach" else "",
                              f"{100 * c['sign_agreement']:.2f}%" if tool == "hjreach" else ""))
+        elif c["section"] == "cases":
+            for tool in ("hjreach", "hj_reachability"):
+                r = c[tool]
+                est = " (estimate)" if tool == "hj_reachability" and c["ratio_is_estimate"] else ""
+                rows.append((c["case"], "default", f"{tool} ({r['dtype']})", f"{r['compile_s']:.2f}", str(r["steps"]),
+                             f"{r['solve_s']:.2f}{est}", f"{r['ns_per_point_stage']:.1f}", "",
+                             (f"{c['ratio']:.2f}" + (" est." if c["ratio_is_estimate"] else ""))
+                             if tool == "hjreach" else "",
+                             (f"{100 * c['sign_agreement']:.4f}% / far {100 * c['sign_agreement_far']:.4f}%"
+                              if "sign_agreement" in c else "n/a (no full solve)") if tool == "hjreach" else ""))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = ["  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in rows]
     for c in cases:
@@ -356,6 +486,13 @@ def main(argv=None):
     ap.add_argument("--hc-size", type=int, default=401)
     ap.add_argument("--car4d-size", type=int, default=41)
     ap.add_argument("--onecore-size", type=int, default=101, help="grid of the onecore, threads, float32, memory runs")
+    ap.add_argument("--cases", default="air3d-101,hc-801,fig616",
+                    help="cases of the cases section (bench.narrow_band's: air3d-N, hc-N, fig616)")
+    ap.add_argument("--hj-probe-steps", type=int, default=30,
+                    help="cases section: hj_reachability steps timed first (>= 1)")
+    ap.add_argument("--hj-full-max", type=float, default=480.0,
+                    help="cases section: run hj_reachability's full solve only if the probe puts it under this "
+                         "many seconds; else report the estimate")
     ap.add_argument("--quick", action="store_true", help="air3d 51^3 RK3, one run")
     ap.add_argument("--out", default=None, help="JSON file (default bench/out/compare-<time>.json)")
     ap.add_argument("--child-compare", nargs=5, help=argparse.SUPPRESS)
@@ -364,6 +501,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error(f"--runs must be >= 1, got {args.runs}")
+    if args.hj_probe_steps < 1:
+        ap.error(f"--hj-probe-steps must be >= 1, got {args.hj_probe_steps}")
 
     import hjreach  # noqa: F401  (sets the OpenMP wait policy before numba starts its threads)
 
@@ -413,6 +552,10 @@ def main(argv=None):
             cases += section_float32(args)
         elif sec == "memory":
             cases += section_memory(args)
+        elif sec == "cases":
+            for case in [c.strip() for c in args.cases.split(",") if c.strip()]:
+                cases.append(compare_preset_case(case, args.runs, args.hj_probe_steps, args.hj_full_max))
+                _write(report, args.out, started)
         _write(report, args.out, started)
     report["load_end"] = load()
     path = _write(report, args.out, started)

@@ -18,6 +18,15 @@ float32.
     the domain; 2 s keeps the run short and the set inside it).
 ``car4d``
     The 4-D car of :mod:`bench.car4d` on ``n^4`` nodes, tube to 2 s.
+
+Presets as they are (the cases of :mod:`bench.narrow_band`): :func:`hj_from_hjreach` takes
+hjreach's grid, game and target array and builds hj_reachability's grid (same bounds, node
+counts and periodic axes; the node coordinates are checked to agree), the same game written
+for hj_reachability (:func:`hj_model`: the Homicidal Chauffeur and the two-cars game in
+either frame, built from the game object's own parameters) and the same target array (in
+float32).  Neither preset of those cases has an obstacle or a state constraint.  hjreach's
+non-periodic edges and hj_reachability's ``extrapolate_away_from_zero`` are not the same
+boundary treatment; the presets' sets stay away from the edges.
 """
 from __future__ import annotations
 
@@ -121,6 +130,105 @@ def _hc_dynamics(v1=2.0, v2=0.5, R=2.0):
     return _HomicidalChauffeur()
 
 
+def _two_cars_dynamics(v1, v2, w1_max, w2_max, frame):
+    """The two-cars game (:mod:`games.two_cars`) for hj_reachability.  The evader's turn
+    fraction ``u2`` in ``[-1, 1]`` (``w2 = w2_max u2``) is the control (maximising); the
+    pursuer's ``u1`` (``w1 = w1_max u1``) the disturbance (minimising).  Pursuer's frame::
+
+        xdot = -v1 + v2 cos psi + w1 y,   ydot = v2 sin psi - w1 x,   psidot = w2 - w1
+
+    evader's frame (Air3D) with the roles of the players' speeds and turns exchanged::
+
+        xdot = -v2 + v1 cos psi + w2 y,   ydot = v1 sin psi - w2 x,   psidot = w1 - w2
+    """
+    import hj_reachability as hj
+    import jax.numpy as jnp
+
+    if frame not in ("pursuer", "evader"):
+        raise ValueError(f"frame must be 'pursuer' or 'evader', got {frame!r}")
+    # the frame owner's speed and turn bound (a), the other player's (b)
+    va, vb = (v1, v2) if frame == "pursuer" else (v2, v1)
+
+    class _TwoCars(hj.ControlAndDisturbanceAffineDynamics):
+        def __init__(self):
+            super().__init__("max", "min", hj.sets.Box(jnp.array([-1.0]), jnp.array([1.0])),
+                             hj.sets.Box(jnp.array([-1.0]), jnp.array([1.0])))
+
+        def open_loop_dynamics(self, state, time):
+            return jnp.array([-va + vb * jnp.cos(state[2]), vb * jnp.sin(state[2]), 0.0])
+
+        def _owner_column(self, state, w):  # the frame owner turning at w u
+            return jnp.array([[w * state[1]], [-w * state[0]], [-w]])
+
+        def _other_column(self, w):  # the other player turning at w u
+            return jnp.array([[0.0], [0.0], [w]])
+
+        def control_jacobian(self, state, time):  # the evader's turn
+            return self._other_column(w2_max) if frame == "pursuer" else self._owner_column(state, w2_max)
+
+        def disturbance_jacobian(self, state, time):  # the pursuer's turn
+            return self._owner_column(state, w1_max) if frame == "pursuer" else self._other_column(w1_max)
+
+    return _TwoCars()
+
+
+def hj_model(game):
+    """The hjreach game object ``game`` written for hj_reachability, from its own parameters."""
+    from games.homicidal_chauffeur import HomicidalChauffeur
+    from games.two_cars import TwoCars
+
+    if isinstance(game, HomicidalChauffeur):
+        return _hc_dynamics(game.v1, game.v2, game.R)
+    if isinstance(game, TwoCars):
+        return _two_cars_dynamics(game.v1, game.v2, game.w1_max, game.w2_max, game.frame)
+    raise ValueError(f"no hj_reachability model of {type(game).__name__}: the Homicidal Chauffeur and "
+                     "the two-cars game only")
+
+
+def hj_grid_like(grid):
+    """hj_reachability's grid with hjreach ``grid``'s bounds, node counts and periodic axes;
+    raises if any node coordinate differs by more than 1e-6 of the axis' span."""
+    import hj_reachability as hj
+
+    periodic = tuple(k for k, p in enumerate(grid.periodic) if p)
+    hgrid = hj.Grid.from_lattice_parameters_and_boundary_conditions(
+        hj.sets.Box(np.asarray(grid.lo, dtype=np.float64), np.asarray(grid.hi, dtype=np.float64)),
+        tuple(grid.shape), periodic_dims=periodic or None)
+    for k, axis in enumerate(grid.axes):
+        theirs = np.asarray(hgrid.coordinate_vectors[k], dtype=np.float64)
+        span = float(grid.hi[k] - grid.lo[k])
+        if theirs.shape != np.shape(axis) or not np.allclose(theirs, axis, rtol=0.0, atol=1e-6 * span):
+            raise AssertionError(f"axis {k}: hj_reachability's nodes differ from hjreach's")
+    return hgrid
+
+
+def hj_settings(integrator="rk3"):
+    """hj_reachability's settings matching :data:`CFL`, WENO5, global Lax-Friedrichs, a tube."""
+    import hj_reachability as hj
+    from hj_reachability import time_integration
+    from hj_reachability.finite_differences import upwind_first
+
+    integ = {"rk2": time_integration.second_order_total_variation_diminishing_runge_kutta,
+             "rk3": time_integration.third_order_total_variation_diminishing_runge_kutta}[integrator]
+    return hj.SolverSettings(upwind_scheme=upwind_first.WENO5,
+                             artificial_dissipation_scheme=hj.artificial_dissipation.global_lax_friedrichs,
+                             hamiltonian_postprocessor=hj.solver.backwards_reachable_tube,
+                             time_integrator=integ, CFL_number=CFL)
+
+
+def hj_from_hjreach(grid, game, target, mode="brt", integrator="rk3"):
+    """``(settings, dynamics, grid, values)`` for ``hj_reachability.step``: the same grid,
+    game and target array as hjreach's (module docstring).  Tubes only (``mode='brt'``)."""
+    import jax.numpy as jnp
+
+    if mode != "brt":
+        raise ValueError(f"only tubes (mode='brt') are set up for hj_reachability, got mode={mode!r}")
+    target = np.asarray(target)
+    if target.shape != tuple(grid.shape):
+        raise ValueError(f"target has shape {target.shape}, the grid {tuple(grid.shape)}")
+    return hj_settings(integrator), hj_model(game), hj_grid_like(grid), jnp.asarray(target, dtype=jnp.float32)
+
+
 def hj_setup(prob):
     """``(settings, dynamics, grid, values)`` for ``hj_reachability.step`` (float32)."""
     import hj_reachability as hj
@@ -152,13 +260,23 @@ def hj_setup(prob):
 
 
 def hj_steps(prob, dyn, grid):
-    """Steps hj_reachability takes: its step is ``CFL / max_x sum_i alpha_i(x) / dx_i`` (the
-    bounds of these games do not depend on V), the last one shortened to land on the
-    horizon."""
+    """Steps hj_reachability takes to ``prob.horizon`` (:func:`hj_step_count`)."""
+    return hj_step_count(prob.horizon, dyn, grid)
+
+
+def hj_time_step(dyn, grid):
+    """hj_reachability's time step: ``CFL / max_x sum_i alpha_i(x) / dx_i`` (the bounds of
+    these games do not depend on V)."""
     import hj_reachability as hj
 
     alpha = hj.utils.multivmap(lambda s: dyn.partial_max_magnitudes(s, 0.0, 0.0, None),
                                np.arange(grid.ndim))(grid.states)
     bound = float(np.max(np.sum(np.asarray(alpha, dtype=np.float64) / np.array(grid.spacings, dtype=np.float64),
                                 axis=-1)))
-    return int(math.ceil(prob.horizon / (CFL / bound) - 1e-9))
+    return CFL / bound
+
+
+def hj_step_count(horizon, dyn, grid):
+    """Steps hj_reachability takes to ``horizon``: steps of :func:`hj_time_step`, the last
+    one shortened to land on the horizon."""
+    return int(math.ceil(horizon / hj_time_step(dyn, grid) - 1e-9))
