@@ -16,7 +16,9 @@ builds, its float32 internal copy, two RK buffers and the output copy) into the 
 ``--compare N`` solves the same problem (float32 storage, WENO5, TVD-RK3, global
 Lax-Friedrichs, CFL 0.75, the same grid and target) with hjreach and with hj_reachability
 (:func:`hj_dynamics`, the game written for it) in one process, compile timed apart, and
-reports the time ratio and the share of nodes where the two sets agree in sign.
+reports the time ratio and the share of nodes where the two sets agree in sign (all nodes,
+and those more than one cell from hjreach's zero level, :func:`hjreach.measures.near_front`);
+run it under ``/usr/bin/time -v`` for the peak resident memory of both solves together.
 Writes ``bench/out/six_d-<time>.json``.  CI never runs this.
 """
 from __future__ import annotations
@@ -108,6 +110,7 @@ def compare(n, horizon):
     mine = hjreach.solve(g, game, target, horizon, settings=settings)
     mine_total = time.perf_counter() - t0
     m = mine.metadata
+    rss_after_hjreach = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
     hgrid = hj.Grid.from_lattice_parameters_and_boundary_conditions(
         hj.sets.Box(np.array(lo), np.array(hi)), (n,) * 6, periodic_dims=(2, 5))
@@ -133,6 +136,10 @@ def compare(n, horizon):
                                 axis=-1)))
     hj_steps = int(np.ceil(horizon / (0.75 / bound) - 1e-9))
     agree = float(np.mean((mine.value <= 0) == (theirs <= 0)))
+    from hjreach.measures import near_front
+
+    far = ~near_front(mine.value, g.periodic)
+    agree_far = float(np.mean((mine.value[far] <= 0) == (theirs[far] <= 0)))
     row = {"n": n, "nodes": g.size, "horizon": horizon,
            "hjreach": {"steps": m["steps"], "solve_s": m["wall_time_s"], "compile_s": m["compile_time_s"],
                        "solve_call_s": mine_total,
@@ -140,7 +147,10 @@ def compare(n, horizon):
            "hj_reachability": {"steps": hj_steps, "solve_s": hj_s, "compile_s": hj_compile,
                                "ns_per_point_stage": hj_s / (g.size * 3 * hj_steps) * 1e9},
            "time_ratio_hj_over_hjreach": hj_s / m["wall_time_s"],
-           "sign_agreement": agree, "volume_nodes": [int((mine.value <= 0).sum()), int((theirs <= 0).sum())]}
+           "peak_rss_bytes": {"after_hjreach": rss_after_hjreach,
+                              "end": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024},
+           "sign_agreement": agree, "sign_agreement_far": agree_far, "nodes_far": int(far.sum()),
+           "volume_nodes": [int((mine.value <= 0).sum()), int((theirs <= 0).sum())]}
     print(json.dumps(row))
     return row
 
@@ -168,7 +178,8 @@ def main(argv=None):
                                    "note": "machine shared with other processes"}, indent=2))
         os.replace(tmp, path)
         print(f"hjreach {row['hjreach']['solve_s']:.1f} s, hj_reachability {row['hj_reachability']['solve_s']:.1f} s: "
-              f"{row['time_ratio_hj_over_hjreach']:.2f}x; sign agreement {100 * row['sign_agreement']:.4f} %")
+              f"{row['time_ratio_hj_over_hjreach']:.2f}x; sign agreement {100 * row['sign_agreement']:.4f} % "
+              f"(> 1 cell from hjreach's front {100 * row['sign_agreement_far']:.4f} %)")
         return 0
     if args.child:
         n, horizon, band = args.child
