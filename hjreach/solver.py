@@ -445,6 +445,11 @@ class _Stepper:
     def after_step(self, V, bufs):
         """Called after every step with the new values and the spare buffers."""
 
+    def fuse_post(self, obst, use_obstacle, hit, use_hit):
+        """Called once before the first step when the loop needs the post-step pass: a
+        stepper may run it inside the step (then :meth:`post_step` returns its result);
+        this one runs it apart."""
+
     def post_step(self, new, old, obst, use_obstacle, hit, use_hit, t0, dt):
         """Obstacle, first-hitting time and largest change of one step."""
         return _post_step(new, old, obst, use_obstacle, hit, use_hit, t0, dt)
@@ -580,6 +585,8 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     kept_times = [0.0] if keep == "all" else []
 
     post_step = obstacle is not None or hitting_time or convergence_tol is not None
+    if post_step:
+        stepper.fuse_post(obst, obstacle is not None, hit_arg, hitting_time)
     t0 = time.perf_counter()
     tau = 0.0
     steps = 0
@@ -591,6 +598,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
                 raise SolveError(f"solve stopped after max_steps={max_steps} steps at tau = {tau:.6g} s of "
                                  f"{horizon:g} s (nothing was written)")
             remaining = t_out - tau
+            stepper.tau = tau
             new, dt, spare = stepper.step(V, bufs, remaining)
             guard.bound(stepper.last_bound, steps + 1, tau, dt)
             if dt >= remaining * (1 - 1e-12):
