@@ -31,8 +31,13 @@ Rebuild
     rebuild every 4.7 steps on average, against every 2 with the old rule.)  A new part of
     the set can only appear next to the old one (the set a step later lies within one
     step's reach of the set before), so nothing is missed.  A rebuild marks the front on
-    the old band, dilates it with separable passes over a byte array of the grid's size and
-    cuts the result into tiles.
+    the old band's nodes only; with the WENO5 tiles in 2-D and 3-D (the default) it then
+    ORs the marks of the lines within ``W`` planes of each block of tile planes, then those
+    within ``W`` lines of each tile block, and dilates the block's row by ``W`` along the
+    contiguous axis: the block's tiles, the same as dilating the front over the whole grid
+    and tiling the result, for work that grows with the band (the scratch rows it writes
+    are cleared the same way).  Other cases (4-D and up, the L1 shapes, other schemes)
+    dilate with separable passes over byte arrays of the grid's size.
 Kernel
     WENO5 in 2-D and up: the band is covered by *tiles* (``TILE_PLANES`` planes along the
     sweep axis K times ``TILE_LINES`` lines along A times the band's interval along the
@@ -64,10 +69,16 @@ Values away from the front
     is exact where it is finite: a node's time is recorded when the front crosses it,
     inside the band.
 
+Post-step pass
+    The obstacle, the first-hitting time and the largest change of a step are applied by
+    the tile kernel's last stage to each line right after writing it (no separate pass
+    over the band); other kernels run them as a separate pass over the band.
+
 Cost: each stage costs about the tiles' node count times the per-node cost of the tile
 kernel (the dense kernel's, plus the rings' restart at each tile and shorter lines), plus
 a rebuild every few steps.  The tile buffers are those of one dense work unit; the
-rebuild needs three byte arrays of the grid's size.
+band-local rebuild keeps one byte per node of scratch (plus one per ``TILE_PLANES``
+nodes), the grid-wide rebuild needs three byte arrays of the grid's size.
 """
 from __future__ import annotations
 
@@ -1243,11 +1254,11 @@ class BandStepper(_Stepper):
             self.start(v, bufs)
             new, _dt, spare = self.step(v, bufs, 1e-3)
             hit = np.full(v.size, np.inf, dtype=self.dtype)
-            self.fuse_post(v, True, hit, True)
-            self.step(v, bufs, 1e-3)
-            self._post = None
             self.post_step(new, v, v, True, hit, True, 0.0, 1e-3)
             self.post_step(new, v, v, False, hit, False, 0.0, 1e-3)
+            self.fuse_post(v, True, hit, True)  # the tile kernel's last stage with the post-step pass
+            self.step(v, bufs, 1e-3)
+            self._post = None
             self.moved = self.moved_1 = 1e9
             self.after_step(new, spare)
             self.output(new)

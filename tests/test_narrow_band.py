@@ -378,3 +378,86 @@ def test_moving_target_is_refused():
     moving = translating(lambda off: ball(g, (float(off[0]), 0.0), 0.3), 1.0, (0.5, 0.0))
     with pytest.raises(hjreach.InputError, match="narrow_band cannot follow a moving target"):
         hjreach.solve(g, ExpandingFront(1.0), moving, 1.0, settings=hjreach.SolverSettings(narrow_band=6))
+
+
+# ---------------------------------------------------------------------------- band-local rebuild
+def _builds(grid, dyn, first, second, width, tiles):
+    """Tiles, segments and mask after a first build on ``first`` and a rebuild on ``second``,
+    with the band-local rebuild and with the grid-wide one."""
+    out = []
+    for local in (True, False):
+        st = BandStepper(grid, dyn, hjreach.SolverSettings(), "brt", order=internal_order(grid), width=width)
+        st.tk, st.ta, st.gap = tiles
+        assert st.local
+        st.local = local
+        a, b = st.to_internal(first), st.to_internal(second)
+        st.start(a, (np.empty_like(a), np.empty_like(a)))
+        got = [st.tiles.copy(), st.segs.copy(), st.mask.copy()]
+        st.build(b)
+        got += [st.tiles.copy(), st.segs.copy(), st.mask.copy()]
+        if local:  # the scratch rows are clean again
+            assert not (st._rows.any() or st._flags.any() or st._krow.any() or st._kflag.any())
+        out.append(got)
+    return out
+
+
+@pytest.mark.parametrize("case", ["air3d", "hc-seam", "periodic-3d"])
+def test_band_local_rebuild_equals_grid_wide(case):
+    """The band-local rebuild (marks on the old band, reductions per tile block) gives the
+    tiles, segments and mask of the grid-wide one (dilation over the whole grid), on the
+    first build and on a rebuild whose front moved, across periodic seams and with blocks
+    cut by the grid's edges."""
+    from games.presets import get_preset
+
+    rng = np.random.default_rng(3)
+    if case == "air3d":
+        grid, dyn, target, _ = get_preset("air3d").replace(shape=(31, 27, 25)).build()
+        second = target - 0.3 + 0.02 * rng.standard_normal(target.shape)
+        runs = [(target, second, 6, (8, 8, 6)), (target, second, 5, (3, 4, 2))]
+    elif case == "hc-seam":
+        grid = hjreach.Grid((-1, -1), (1, 1), (41, 37), periodic=(True, False))
+        dyn = ExpandingFront(1.0)
+        runs = [(ball(grid, (0.6, 0.0), 0.4), ball(grid, (0.6, 0.05), 0.45), 6, (1, 5, 3))]
+    else:
+        grid = hjreach.Grid((-1, -1, -1), (1, 1, 1), (17, 19, 23), periodic=(True, True, True))
+        dyn = ExpandingFront(1.0)
+        runs = [(ball(grid, (0.9, 0.0, 0.9), 0.25), ball(grid, (0.9, 0.05, 0.9), 0.3), 5, (3, 4, 2))]
+    for first, second, width, tiles in runs:
+        local, wide = _builds(grid, dyn, first, second, width, tiles)
+        for x, y in zip(local, wide):
+            if x.ndim == 2 and x.shape[1] == 7:  # tiles: the same set, in any order
+                x, y = x[np.lexsort(x.T[::-1])], y[np.lexsort(y.T[::-1])]
+            assert np.array_equal(x, y)
+        assert 0.05 < local[5].mean() < 0.95  # the band is neither empty nor the grid
+
+
+def test_fused_post_step_equals_separate_pass(monkeypatch):
+    """The post-step pass run inside the tile kernel's last stage (obstacle, hitting time,
+    change) gives the result of the separate pass over the band, bit for bit."""
+    grid = hjreach.Grid((-1, -1), (1, 1), (61, 61))
+    target = ball(grid, (-0.4, 0.0), 0.2)
+    obstacle = box(grid, (0.05, -0.5), (0.15, 0.3))  # a wall (negative inside: forbidden)
+    settings = hjreach.SolverSettings(narrow_band=6)
+    dyn = Translation((1.0, 0.0))
+    post_step = BandStepper.post_step
+    seen = []
+
+    def spy(self, *args):  # on the solve's grid (not the warm-up's): was the pass fused?
+        if self.grid.size == grid.size:
+            seen.append(self._change is not None)
+        return post_step(self, *args)
+
+    monkeypatch.setattr(BandStepper, "post_step", spy)
+    runs = []
+    for fused in (True, False):
+        if not fused:
+            monkeypatch.setattr(BandStepper, "fuse_post", lambda self, *a: None)
+        seen.clear()
+        runs.append(hjreach.solve(grid, dyn, target, 0.6, settings=settings, obstacle=obstacle, hitting_time=True))
+        assert len(seen) == runs[-1].metadata["steps"] and set(seen) == {fused}
+    a, b = runs
+    assert np.array_equal(a.value, b.value) and np.array_equal(a.hit_time, b.hit_time)
+    free = hjreach.solve(grid, dyn, target, 0.6, settings=settings, hitting_time=True)
+    assert np.all(a.value[obstacle < 0] > 0)  # the obstacle was applied ...
+    assert ((free.value <= 0) & (a.value > 0)).sum() > 20  # ... and it mattered
+    assert (np.isfinite(a.hit_time) & (target > 0)).sum() > 50
