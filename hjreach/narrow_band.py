@@ -418,12 +418,23 @@ def _tile_cover(mask, nO, nK, nA, nB, tk, ta, gap, counts, out, cover):
             counts[blk] = cnt
 
 
+@njit(cache=True)
+def _line_spans(segs, lo, hi):
+    """``[lo[line], hi[line])``: the hull along B of each line's segments (the only nodes
+    that can hold front marks); lines without segments keep ``lo >= hi``."""
+    for sg in range(segs.shape[0]):
+        line = segs[sg, 1]
+        lo[line] = min(lo[line], segs[sg, 2])
+        hi[line] = max(hi[line], segs[sg, 2] + segs[sg, 3])
+
+
 @njit(cache=True, parallel=True)
-def _reduce_planes(rows, flags, nO, nK, nA, nB, tk, width, per_k, krow, kflag):
+def _reduce_planes(rows, flags, lo, hi, nO, nK, nA, nB, tk, width, per_k, krow, kflag, klo, khi):
     """Band-local rebuild, first reduction: for each block of ``tk`` planes along K (per
     index ``o`` of the axes before K) and each line ``r`` along A, ``krow`` = the OR of the
     front-mark rows of the lines ``(o, k, r)`` with ``k`` within ``width`` planes of the
-    block (wrapped if ``per_k``); only lines flagged in ``flags`` are read.  ``kflag`` marks
+    block (wrapped if ``per_k``); only lines flagged in ``flags`` are read, each over its
+    span ``[lo, hi)``, and the result's span goes to ``klo``, ``khi``.  ``kflag`` marks
     the non-empty results; ``krow`` must be zero where it is not written."""
     nkb = (nK + tk - 1) // tk
     for item in prange(nO * nkb * nA):
@@ -431,33 +442,38 @@ def _reduce_planes(rows, flags, nO, nK, nA, nB, tk, width, per_k, krow, kflag):
         kb = (item // nA) % nkb
         r = item % nA
         k0 = kb * tk
-        lo = k0 - width
-        hi = min(nK, k0 + tk) + width
-        if per_k and hi - lo >= nK:
-            lo, hi = 0, nK
+        a = k0 - width
+        z = min(nK, k0 + tk) + width
+        if per_k and z - a >= nK:
+            a, z = 0, nK
         elif not per_k:
-            lo, hi = max(lo, 0), min(hi, nK)
+            a, z = max(a, 0), min(z, nK)
         dst = item * nB
         f = 0
-        for kk in range(lo, hi):
+        s0, s1 = nB, 0
+        for kk in range(a, z):
             k = kk % nK
             line = (o * nK + k) * nA + r
             if flags[line]:
                 f = 1
                 src = line * nB
-                for i in range(nB):
+                s0, s1 = min(s0, lo[line]), max(s1, hi[line])
+                for i in range(lo[line], hi[line]):
                     krow[dst + i] |= rows[src + i]
         kflag[item] = f
+        klo[item] = s0
+        khi[item] = s1
 
 
 @njit(cache=True, parallel=True)
-def _reduce_lines(krow, kflag, nO, nK, nA, nB, tk, ta, width, per_a, per_b, gap, counts, out):
+def _reduce_lines(krow, kflag, klo, khi, nO, nK, nA, nB, tk, ta, width, per_a, per_b, gap, counts, out):
     """Band-local rebuild, second reduction and tiling: per tile block (``tk`` planes x
-    ``ta`` lines of one index ``o``), the OR of the reduced rows of the lines within
-    ``width`` lines of the block along A (wrapped if ``per_a``), dilated by ``width`` nodes
-    along B (wrapped if ``per_b``): the B positions where some node of the block is within
-    ``width`` cells (Chebyshev) of a front node.  Its intervals, closer than ``gap`` merged,
-    are the block's tiles, counted (``out`` empty) or written as in :func:`_tile_cover`."""
+    ``ta`` lines of one index ``o``), the OR of the reduced rows (over their spans) of the
+    lines within ``width`` lines of the block along A (wrapped if ``per_a``), dilated by
+    ``width`` nodes along B (wrapped if ``per_b``): the B positions where some node of the
+    block is within ``width`` cells (Chebyshev) of a front node.  Its intervals, closer
+    than ``gap`` merged, are the block's tiles, counted (``out`` empty) or written as in
+    :func:`_tile_cover`."""
     nkb = (nK + tk - 1) // tk
     nab = (nA + ta - 1) // ta
     fill = out.shape[0] > 0
@@ -470,31 +486,36 @@ def _reduce_lines(krow, kflag, nO, nK, nA, nB, tk, ta, width, per_a, per_b, gap,
         k1 = min(nK, k0 + tk)
         r0 = ab * ta
         r1 = min(nA, r0 + ta)
-        lo = r0 - width
-        hi = r1 + width
-        if per_a and hi - lo >= nA:
-            lo, hi = 0, nA
+        a = r0 - width
+        z = r1 + width
+        if per_a and z - a >= nA:
+            a, z = 0, nA
         elif not per_a:
-            lo, hi = max(lo, 0), min(hi, nA)
+            a, z = max(a, 0), min(z, nA)
         marks = np.zeros(nB, np.uint8)
-        seen = False
-        for rr in range(lo, hi):
+        s0, s1 = nB, 0
+        for rr in range(a, z):
             item = (o * nkb + kb) * nA + rr % nA
             if kflag[item]:
-                seen = True
                 src = item * nB
-                for i in range(nB):
+                s0, s1 = min(s0, klo[item]), max(s1, khi[item])
+                for i in range(klo[item], khi[item]):
                     marks[i] |= krow[src + i]
         cnt = 0
         row = counts[blk] if fill else 0
-        if seen:
-            # dilation along B: distance to the nearest mark, both ways
+        if s0 < s1:
+            # dilation along B (distance to the nearest mark, both ways) over the marks' span
+            # plus the width, or over the whole line when it wraps
+            if per_b:
+                d0, d1 = 0, nB
+            else:
+                d0, d1 = max(0, s0 - width), min(nB, s1 + width)
             any_b = np.zeros(nB, np.uint8)
             dist = width + 1
             if per_b:
                 for i in range(nB - w, nB):
                     dist = 0 if marks[i] else dist + 1
-            for i in range(nB):
+            for i in range(d0, d1):
                 dist = 0 if marks[i] else dist + 1
                 if dist <= width:
                     any_b[i] = 1
@@ -502,16 +523,16 @@ def _reduce_lines(krow, kflag, nO, nK, nA, nB, tk, ta, width, per_a, per_b, gap,
             if per_b:
                 for i in range(w - 1, -1, -1):
                     dist = 0 if marks[i] else dist + 1
-            for i in range(nB - 1, -1, -1):
+            for i in range(d1 - 1, d0 - 1, -1):
                 dist = 0 if marks[i] else dist + 1
                 if dist <= width:
                     any_b[i] = 1
-            i = 0
-            while i < nB:
+            i = d0
+            while i < d1:
                 if any_b[i]:
                     j = i
                     last = i
-                    while j < nB and j - last <= gap:
+                    while j < d1 and j - last <= gap:
                         if any_b[j]:
                             last = j
                         j += 1
@@ -533,18 +554,23 @@ def _reduce_lines(krow, kflag, nO, nK, nA, nB, tk, ta, width, per_a, per_b, gap,
 
 
 @njit(cache=True, parallel=True)
-def _clear_marks(rows, flags, segs, chunks, krow, kflag, nB):
+def _clear_marks(rows, flags, lo, hi, segs, chunks, krow, kflag, klo, khi, nB):
     """Undo a band-local rebuild's scratch writes: the mark rows on the (old) band's
-    segments, the line flags, and the reduced rows that were written."""
+    segments, the line flags and spans, and the reduced rows that were written."""
     for c in prange(chunks.shape[0] - 1):
         for sg in range(chunks[c], chunks[c + 1]):
             rb = segs[sg, 0]
             rows[rb:rb + segs[sg, 3]] = 0
-            flags[segs[sg, 1]] = 0
+            line = segs[sg, 1]
+            flags[line] = 0
+            lo[line] = nB
+            hi[line] = 0
     for item in prange(kflag.size):
         if kflag[item]:
-            krow[item * nB:(item + 1) * nB] = 0
+            krow[item * nB + klo[item]:item * nB + khi[item]] = 0
             kflag[item] = 0
+        klo[item] = nB
+        khi[item] = 0
 
 
 @njit(cache=True)
@@ -942,6 +968,7 @@ class BandStepper(_Stepper):
         # band-local rebuilds (cost with the band, not the grid): WENO5 tiles, Chebyshev band, 2-D/3-D
         self.local = self.tiled and self.metric == "chebyshev" and grid.ndim <= 3
         self._rows = self._flags = self._krow = self._kflag = None
+        self._lo = self._hi = self._klo = self._khi = None
         self._mask = None
         self._post = None  # (obstacle, use_obstacle, hit, use_hit): see fuse_post
         self._change = None
@@ -1081,29 +1108,39 @@ class BandStepper(_Stepper):
         tk = self.tk if three else 1
         nkb = -(-nK // tk)
         nab = -(-nA // self.ta)
+        nlines = V.size // nB
         if self._rows is None:
             self._rows = np.zeros(V.size, dtype=np.uint8)
-            self._flags = np.zeros(V.size // nB, dtype=np.uint8)
+            self._flags = np.zeros(nlines, dtype=np.uint8)
+            self._lo = np.full(nlines, nB, dtype=np.int64)
+            self._hi = np.zeros(nlines, dtype=np.int64)
             if three:
                 self._krow = np.zeros(nkb * nA * nB, dtype=np.uint8)
                 self._kflag = np.zeros(nkb * nA, dtype=np.uint8)
+                self._klo = np.full(nkb * nA, nB, dtype=np.int64)
+                self._khi = np.zeros(nkb * nA, dtype=np.int64)
             else:  # 2-D: the lines are the reduced rows
-                self._krow, self._kflag = self._rows, self._flags
+                self._krow, self._kflag, self._klo, self._khi = self._rows, self._flags, self._lo, self._hi
         segs, chunks = (self.segs, self.chunks) if self.segs is not None else self._full()
-        rows, flags, krow, kflag = self._rows, self._flags, self._krow, self._kflag
+        rows, flags, lo, hi = self._rows, self._flags, self._lo, self._hi
+        krow, kflag, klo, khi = self._krow, self._kflag, self._klo, self._khi
         w = self.w_inf
         per = [bool(p) for p in self.periodic]
         _front_marks(V, self.shape, self.periodic, segs, chunks, rows, flags)
+        _line_spans(segs, lo, hi)
         if three:
-            _reduce_planes(rows, flags, 1, nK, nA, nB, tk, w, per[0], krow, kflag)
+            _reduce_planes(rows, flags, lo, hi, 1, nK, nA, nB, tk, w, per[0], krow, kflag, klo, khi)
         counts = np.zeros(nkb * nab + 1, dtype=np.int64)
         empty = np.zeros((0, 7), dtype=np.int64)
-        _reduce_lines(krow, kflag, 1, nK, nA, nB, tk, self.ta, w, per[-2], per[-1], self.gap, counts[1:], empty)
+        args = (1, nK, nA, nB, tk, self.ta, w, per[-2], per[-1], self.gap)
+        _reduce_lines(krow, kflag, klo, khi, *args, counts[1:], empty)
         start = np.cumsum(counts)
         tiles = np.empty((int(start[-1]), 7), dtype=np.int64)
-        _reduce_lines(krow, kflag, 1, nK, nA, nB, tk, self.ta, w, per[-2], per[-1], self.gap, start[:-1].copy(),
-                      tiles)
-        _clear_marks(rows, flags, segs, chunks, krow, kflag, nB)
+        _reduce_lines(krow, kflag, klo, khi, *args, start[:-1].copy(), tiles)
+        if three:
+            _clear_marks(rows, flags, lo, hi, segs, chunks, krow, kflag, klo, khi, nB)
+        else:
+            _clear_marks(rows, flags, lo, hi, segs, chunks, krow, np.zeros(0, np.uint8), klo[:0], khi[:0], nB)
         self._set_tiles(tiles)
         return _tile_segments(tiles, nK, nA, nB)
 

@@ -397,6 +397,8 @@ def _builds(grid, dyn, first, second, width, tiles):
         got += [st.tiles.copy(), st.segs.copy(), st.mask.copy()]
         if local:  # the scratch rows are clean again
             assert not (st._rows.any() or st._flags.any() or st._krow.any() or st._kflag.any())
+            assert (st._lo == st.internal_shape[-1]).all() and not st._hi.any()
+            assert (st._klo == st.internal_shape[-1]).all() and not st._khi.any()
         out.append(got)
     return out
 
