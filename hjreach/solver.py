@@ -267,9 +267,11 @@ def internal_order(grid):
 
 
 #: Largest volume (nodes) of a ring sweep axis' slot: a ring holds 8 such volumes of float64
-#: per work unit (8 MiB at 131072 nodes).  Measured, one thread, two-pursuers 13^6: 51.9 ns
-#: per point-stage with no ring, 45 with one (2197-node slots), 40 with two (28561).
-RING_VOLUME = 131072
+#: per work unit (32 MiB at 524288 nodes).  Measured, one thread, two-pursuers 13^6: 51.9 ns
+#: per point-stage with no ring, 45 with one (2197-node slots), 40 with two (28561); two
+#: threads, float32, one stage, same process: 17^6 46.5 / 42.4 / 37.5 / 35.2 ns with 0-3
+#: rings, 21^6 42.5 / 35.0 / 35.7 ns with 1-3 (the second ring's slot: 194481 nodes).
+RING_VOLUME = 524288
 
 
 def ring_axes(shape, threads, weno=True):
