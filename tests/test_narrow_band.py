@@ -403,7 +403,7 @@ def _builds(grid, dyn, first, second, width, tiles):
     return out
 
 
-@pytest.mark.parametrize("case", ["air3d", "hc-seam", "periodic-3d"])
+@pytest.mark.parametrize("case", ["air3d", "hc-seam", "periodic-2d", "periodic-3d"])
 def test_band_local_rebuild_equals_grid_wide(case):
     """The band-local rebuild (marks on the old band, reductions per tile block) gives the
     tiles, segments and mask of the grid-wide one (dilation over the whole grid), on the
@@ -420,6 +420,10 @@ def test_band_local_rebuild_equals_grid_wide(case):
         grid = hjreach.Grid((-1, -1), (1, 1), (41, 37), periodic=(True, False))
         dyn = ExpandingFront(1.0)
         runs = [(ball(grid, (0.6, 0.0), 0.4), ball(grid, (0.6, 0.05), 0.45), 6, (1, 5, 3))]
+    elif case == "periodic-2d":  # the contiguous axis wraps too
+        grid = hjreach.Grid((-1, -1), (1, 1), (33, 29), periodic=(True, True))
+        dyn = ExpandingFront(1.0)
+        runs = [(ball(grid, (0.9, 0.9), 0.3), ball(grid, (0.9, 0.85), 0.35), 5, (1, 4, 3))]
     else:
         grid = hjreach.Grid((-1, -1, -1), (1, 1, 1), (17, 19, 23), periodic=(True, True, True))
         dyn = ExpandingFront(1.0)
