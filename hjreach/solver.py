@@ -267,9 +267,11 @@ def internal_order(grid):
 
 
 #: Largest volume (nodes) of a ring sweep axis' slot: a ring holds 8 such volumes of float64
-#: per work unit (8 MiB at 131072 nodes).  Measured, one thread, two-pursuers 13^6: 51.9 ns
-#: per point-stage with no ring, 45 with one (2197-node slots), 40 with two (28561).
-RING_VOLUME = 131072
+#: per work unit (32 MiB at 524288 nodes).  Measured, one thread, two-pursuers 13^6: 51.9 ns
+#: per point-stage with no ring, 45 with one (2197-node slots), 40 with two (28561); two
+#: threads, float32, one stage, same process: 17^6 46.5 / 42.4 / 37.5 / 35.2 ns with 0-3
+#: rings, 21^6 42.5 / 35.0 / 35.7 ns with 1-3 (the second ring's slot: 194481 nodes).
+RING_VOLUME = 524288
 
 
 def ring_axes(shape, threads, weno=True):
@@ -445,6 +447,11 @@ class _Stepper:
     def after_step(self, V, bufs):
         """Called after every step with the new values and the spare buffers."""
 
+    def fuse_post(self, obst, use_obstacle, hit, use_hit):
+        """Called once before the first step when the loop needs the post-step pass: a
+        stepper may run it inside the step (then :meth:`post_step` returns its result);
+        this one runs it apart."""
+
     def post_step(self, new, old, obst, use_obstacle, hit, use_hit, t0, dt):
         """Obstacle, first-hitting time and largest change of one step."""
         return _post_step(new, old, obst, use_obstacle, hit, use_hit, t0, dt)
@@ -580,6 +587,8 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
     kept_times = [0.0] if keep == "all" else []
 
     post_step = obstacle is not None or hitting_time or convergence_tol is not None
+    if post_step:
+        stepper.fuse_post(obst, obstacle is not None, hit_arg, hitting_time)
     t0 = time.perf_counter()
     tau = 0.0
     steps = 0
@@ -591,6 +600,7 @@ def solve(grid, dynamics, target, horizon, *, settings=None, mode="brt", obstacl
                 raise SolveError(f"solve stopped after max_steps={max_steps} steps at tau = {tau:.6g} s of "
                                  f"{horizon:g} s (nothing was written)")
             remaining = t_out - tau
+            stepper.tau = tau
             new, dt, spare = stepper.step(V, bufs, remaining)
             guard.bound(stepper.last_bound, steps + 1, tau, dt)
             if dt >= remaining * (1 - 1e-12):
