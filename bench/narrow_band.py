@@ -196,7 +196,11 @@ def fit_and_plot(rows, width, out_png):
             ax.loglog(ns, [r[k] for r in rows], mk, label=f"{k} (slope {fit[k]:.2f})" if fit[k] else k)
         ax.set_xlabel("points per axis N (Air3D, N^3 nodes)")
         ax.set_ylabel("solve wall time (s)")
-        ax.set_title(f"hjreach dense vs narrow band (W = {width}), shared 2-core machine")
+        import numba
+
+        threads = numba.get_num_threads()
+        ax.set_title(f"hjreach dense vs narrow band (W = {width}), {threads} thread{'s' if threads > 1 else ''}",
+                     fontsize=10)
         ax.legend()
         ax.grid(True, which="both", alpha=0.3)
         fig.tight_layout()
