@@ -77,8 +77,8 @@ def corrected():
 
 
 @pytest.fixture(scope="module")
-def seed_law():
-    return run_scenario("sigma_process", variant="seed")
+def printed_law():
+    return run_scenario("sigma_process", variant="as-printed")
 
 
 def test_regulation_reaches_the_origin(corrected):
@@ -106,11 +106,11 @@ def test_regulation_reaches_the_origin(corrected):
     assert rate == pytest.approx(0.044, rel=0.05)
 
 
-def test_seed_law_stops_d_l2_over_l2_minus_l1_short(seed_law):
+def test_printed_law_stops_d_l2_over_l2_minus_l1_short(printed_law):
     """The dissertation's (3.23) as printed leaves P0 at x0 = d l2 / (l2 - l1) = 0.1 m (derivation in
     wmr.sigma_process), not at the origin."""
-    s = seed_law.info["summary"]
-    assert s["seed_offset_m"] == pytest.approx(DEFAULT.d * 2.0)
-    assert seed_law.x[-1] == pytest.approx(s["seed_offset_m"], abs=0.005)
-    assert abs(seed_law.y[-1]) < 1e-3 and abs(seed_law.phi[-1]) < 1e-3
+    s = printed_law.info["summary"]
+    assert s["printed_law_offset_m"] == pytest.approx(DEFAULT.d * 2.0)
+    assert printed_law.x[-1] == pytest.approx(s["printed_law_offset_m"], abs=0.005)
+    assert abs(printed_law.y[-1]) < 1e-3 and abs(printed_law.phi[-1]) < 1e-3
     assert s["final_wheel_speed_radps"] < 1e-3

@@ -49,7 +49,7 @@ from .io_linearization import (CircleTrajectory, LineTrajectory, PathFollower, P
 from .model import RollingRobot, SlippingRobot, simulate
 from .params import DEFAULT
 from .scenarios import register
-from .sigma_process import SigmaProcessController, seed_offset_m, sigma_model
+from .sigma_process import SigmaProcessController, printed_law_offset_m, sigma_model
 
 __all__ = ["LOOK_AHEAD_M", "TORQUE_LIMIT_NM", "path_following_summary", "tracking_summary",
            "formation_summary", "sigma_summary", "settling_time"]
@@ -333,7 +333,7 @@ def sigma_process(*, pose0=(-2.0, -1.0, 0.0), duration_s=250.0, variant="correct
                   phi_start_rad=1.0, K=0.5, L=0.5, k1=0.044, l1=1.0, l2=2.0,
                   control_period=0.01, dt_out=0.1):
     """Dissertation section 3.1.2: regulation by the sigma-process law with a pre-rotation off z3 = 0 (see
-    :mod:`wmr.sigma_process`); ``variant="seed"`` stops at x0 = d l2 / (l2 - l1)."""
+    :mod:`wmr.sigma_process`); ``variant="as-printed"`` stops at x0 = d l2 / (l2 - l1)."""
     model = sigma_model()
     ctl = SigmaProcessController(model, K=K, L=L, k1=k1, l1=l1, l2=l2,
                                  phi_start_rad=phi_start_rad, variant=variant)
@@ -342,5 +342,5 @@ def sigma_process(*, pose0=(-2.0, -1.0, 0.0), duration_s=250.0, variant="correct
     rec.info["scenario"] = "sigma_process"
     rec.info["reference_path"] = np.array([[0.0, 0.0], [0.0, 0.0]])
     rec.info["summary"] = sigma_summary(rec, ctl.switch_time)
-    rec.info["summary"]["seed_offset_m"] = seed_offset_m(model.params, l1=l1, l2=l2)
+    rec.info["summary"]["printed_law_offset_m"] = printed_law_offset_m(model.params, l1=l1, l2=l2)
     return rec

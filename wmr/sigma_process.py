@@ -62,7 +62,7 @@ disappears as z3 -> 0. It does not: it is ``1/|v1| + 1/|v2|``, which grows as th
 and settle where ``l1 x2 + l2 x3 = 0`` and ``x2 + x3 = d`` (the third row forces
 ``x4 -> -k1 d m``: at the end Pc moves sideways at ``d phi'`` while the heading decays and P0 does
 not slip). The robot therefore stops with P0 at ``x0 = d l2 / (l2 - l1)`` (0.1 m for the dissertation's
-robot and gains) instead of the origin (:func:`seed_offset_m`; ``variant="seed"`` reproduces it).
+robot and gains) instead of the origin (:func:`printed_law_offset_m`; ``variant="as-printed"`` reproduces it).
 Replacing ``z1 / z3`` by ``z1 / z3 - d`` in n1 moves that equilibrium to ``x2 = 0, x3 = d``,
 i.e. P0 at the origin (``z1 - d z3 = -x0 sin phi + y0 cos phi`` is the plain lateral coordinate of
 P0); n1' is unchanged. This is ``variant="corrected"``, the default.
@@ -91,10 +91,10 @@ from .shared import real
 from .model import SlippingRobot
 
 __all__ = ["SigmaProcessController", "GAINS", "VARIANTS", "z_coordinates", "start_condition",
-           "sigma_model", "seed_offset_m"]
+           "sigma_model", "printed_law_offset_m"]
 
-VARIANTS = ("corrected", "seed")
-"""``"seed"``: n1 exactly as (3.23); ``"corrected"``: n1 with ``z1 / z3 - d`` (module docstring)."""
+VARIANTS = ("corrected", "as-printed")
+"""``"as-printed"``: n1 exactly as the dissertation prints (3.23); ``"corrected"``: n1 with ``z1 / z3 - d`` (module docstring)."""
 
 GAINS = dict(K=0.5, L=0.5, k1=0.044, l1=1.0, l2=2.0)
 """The dissertation's gains (section 3.1.2)."""
@@ -200,13 +200,13 @@ class SigmaProcessController:
     model : SlippingRobot
         Wheel-speed driven, linear traction (see :func:`sigma_model`).
     K, L, k1, l1, l2 : float
-        Gains (seed: 0.5, 0.5, 0.044, 1, 2); need K > k1 > 0, 0 < l1 < l2, L > 0.
+        Gains (the dissertation's: 0.5, 0.5, 0.044, 1, 2); need K > k1 > 0, 0 < l1 < l2, L > 0.
     phi_start_rad : float
         Heading reached by the pre-rotation before the sigma-process starts (nonzero), rad.
     k_pre : float
         Rate of the pre-rotation, 1/s (> 0).
-    variant : {"corrected", "seed"}
-        ``"seed"`` uses (3.23) as printed and stops ``d l2 / (l2 - l1)`` ahead of the origin;
+    variant : {"corrected", "as-printed"}
+        ``"as-printed"`` uses (3.23) as printed and stops ``d l2 / (l2 - l1)`` ahead of the origin;
         ``"corrected"`` (default) uses ``z1 / z3 - d`` in n1 and reaches the origin (module
         docstring).
     switch_tol : float
@@ -285,7 +285,7 @@ class SigmaProcessController:
         return dict(self._out)
 
 
-def seed_offset_m(params=None, *, l1=1.0, l2=2.0) -> float:
+def printed_law_offset_m(params=None, *, l1=1.0, l2=2.0) -> float:
     """Where the dissertation's law (3.23) leaves P0 on the x axis: ``x0 = d l2 / (l2 - l1)`` m (module
     docstring; 0.1 m for the dissertation's robot and gains)."""
     from .params import DEFAULT
