@@ -360,6 +360,36 @@ def tile_kernel(ham, pb, order, *, dmode=0, track=True):
     return load_generated_module(f"tile{len(order)}d_{tag}", src, deps).tile_stage
 
 
+@njit(cache=True, inline="always")
+def _block_intervals(any_b, d0, d1, gap, fill, out, row, o, k0, k1, r0, r1):
+    """The intervals of ``any_b[d0:d1]`` (runs of 1s, runs closer than ``gap`` nodes
+    merged): written as tile rows ``(o, k0, k1, r0, r1, b0, b1)`` from ``row`` on when
+    ``fill``; returns their count."""
+    cnt = 0
+    i = d0
+    while i < d1:
+        if any_b[i]:
+            j = i
+            last = i
+            while j < d1 and j - last <= gap:
+                if any_b[j]:
+                    last = j
+                j += 1
+            if fill:
+                out[row + cnt, 0] = o
+                out[row + cnt, 1] = k0
+                out[row + cnt, 2] = k1
+                out[row + cnt, 3] = r0
+                out[row + cnt, 4] = r1
+                out[row + cnt, 5] = i
+                out[row + cnt, 6] = last + 1
+            cnt += 1
+            i = last + 1
+        else:
+            i += 1
+    return cnt
+
+
 @njit(cache=True, parallel=True)
 def _tile_cover(mask, nO, nK, nA, nB, tk, ta, gap, counts, out, cover):
     """Tiles of the band: the (K, A) plane of each index ``o`` of the axes before K cut into
@@ -384,37 +414,16 @@ def _tile_cover(mask, nO, nK, nA, nB, tk, ta, gap, counts, out, cover):
                 base = ((o * nK + iK) * nA + r) * nB
                 for i in range(nB):
                     any_b[i] |= mask[base + i]
-        cnt = 0
         row = counts[blk] if fill else 0
-        i = 0
-        while i < nB:
-            if any_b[i]:
-                j = i
-                last = i
-                while j < nB and j - last <= gap:
-                    if any_b[j]:
-                        last = j
-                    j += 1
-                b0, b1 = i, last + 1
-                if fill:
-                    out[row, 0] = o
-                    out[row, 1] = k0
-                    out[row, 2] = k1
-                    out[row, 3] = r0
-                    out[row, 4] = r1
-                    out[row, 5] = b0
-                    out[row, 6] = b1
-                    row += 1
-                    for iK in range(k0, k1):
-                        for r in range(r0, r1):
-                            base = ((o * nK + iK) * nA + r) * nB
-                            for q in range(b0, b1):
-                                cover[base + q] = 1
-                cnt += 1
-                i = last + 1
-            else:
-                i += 1
-        if not fill:
+        cnt = _block_intervals(any_b, 0, nB, gap, fill, out, row, o, k0, k1, r0, r1)
+        if fill:
+            for t in range(row, row + cnt):
+                for iK in range(k0, k1):
+                    for r in range(r0, r1):
+                        base = ((o * nK + iK) * nA + r) * nB
+                        for q in range(out[t, 5], out[t, 6]):
+                            cover[base + q] = 1
+        else:
             counts[blk] = cnt
 
 
@@ -527,28 +536,7 @@ def _reduce_lines(krow, kflag, klo, khi, nO, nK, nA, nB, tk, ta, width, per_a, p
                 dist = 0 if marks[i] else dist + 1
                 if dist <= width:
                     any_b[i] = 1
-            i = d0
-            while i < d1:
-                if any_b[i]:
-                    j = i
-                    last = i
-                    while j < d1 and j - last <= gap:
-                        if any_b[j]:
-                            last = j
-                        j += 1
-                    if fill:
-                        out[row, 0] = o
-                        out[row, 1] = k0
-                        out[row, 2] = k1
-                        out[row, 3] = r0
-                        out[row, 4] = r1
-                        out[row, 5] = i
-                        out[row, 6] = last + 1
-                        row += 1
-                    cnt += 1
-                    i = last + 1
-                else:
-                    i += 1
+            cnt = _block_intervals(any_b, d0, d1, gap, fill, out, row, o, k0, k1, r0, r1)
         if not fill:
             counts[blk] = cnt
 
