@@ -204,7 +204,7 @@ def plot_scenario(record, path, title=None):
     return path
 
 
-# ---------------------------------------------------------------------------- seed scenarios
+# ---------------------------------------------------------------------------- the dissertation's scenarios
 @register("sharp_turn", description="4.2: sharpest ESC turn from [0,0,0] at 2 m/s on mu 0.3, "
                                     "torque bound 1.24 N m; observer tracks F3")
 def sharp_turn(*, speed_mps=2.0, friction=0.3, duration_s=8.0, torque_limit_Nm=1.24,
