@@ -9,7 +9,7 @@ force tracking), :mod:`wmr.equivalent` (minimum turning radius, Table I), :mod:`
 position tracking and path following, slip-aware and slip-blind), :mod:`wmr.formation`
 (leader-follower l-psi formation, Procrustes shape distortion), :mod:`wmr.sigma_process`
 (discontinuous regulation), :mod:`wmr.scenarios` and :mod:`wmr.scenarios_tracking` (named,
-runnable seed scenarios).
+runnable scenarios of the dissertation).
 """
 
 from hjreach import numba_cache as _numba_cache  # noqa: F401  (numba caches out of site-packages)
